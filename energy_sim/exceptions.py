@@ -1,0 +1,64 @@
+"""One exception tree for the whole package.
+
+Every message names the offending field, the value it had and what is allowed,
+so that the command line can print it as one line (exit status 2) and a
+library user can read it without a traceback.
+"""
+
+from __future__ import annotations
+
+
+class EnergySimError(Exception):
+    """Base class of every error raised on purpose by energy_sim."""
+
+
+class ScenarioError(EnergySimError):
+    """A scenario file is missing, malformed, or has invalid values."""
+
+
+class ParameterError(EnergySimError, ValueError):
+    """A physical parameter is outside its allowed range (API or scenario).
+
+    Subclasses ``ValueError`` so that pydantic validators wrap it with the key
+    path of the scenario field that carried the value.
+    """
+
+
+class ModelError(EnergySimError):
+    """An MJCF model is missing, does not compile, or lacks a named element."""
+
+
+class TrajectoryError(EnergySimError):
+    """A motion profile or trajectory cannot be generated as asked."""
+
+
+class DriveError(EnergySimError):
+    """The electrical drive chain was fed inconsistent inputs (shapes, steps)."""
+
+
+def check_positive(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` if it is a finite number > 0, else raise ParameterError."""
+    return _check(name, value, unit, value > 0, "must be > 0")
+
+
+def check_non_negative(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` if it is a finite number >= 0, else raise ParameterError."""
+    return _check(name, value, unit, value >= 0, "must be >= 0")
+
+
+def check_fraction(name: str, value: float, unit: str = "") -> float:
+    """Return ``value`` if it lies in (0, 1], else raise ParameterError."""
+    return _check(name, value, unit, 0 < value <= 1, "must be in (0, 1]")
+
+
+def _check(name: str, value: float, unit: str, ok: bool, rule: str) -> float:
+    import math
+
+    try:
+        finite = math.isfinite(value)
+    except TypeError:
+        raise ParameterError(f"{name} = {value!r}: must be a number") from None
+    if not finite or not ok:
+        suffix = f" {unit}" if unit else ""
+        raise ParameterError(f"{name} = {value!r}{suffix}: {rule}")
+    return value

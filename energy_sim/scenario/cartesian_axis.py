@@ -1,0 +1,76 @@
+"""Schema of ``kind: cartesian_axis`` scenarios (Carabin & Scalera 2020)."""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from energy_sim.axis_study import TestT1Config, TestTConfig
+from energy_sim.cartesian_axis import AxisParams
+from energy_sim.scenario.base import StrictModel
+
+DEFAULT_MODEL = ("cartesian_axis", "scene.xml")
+ProfileName = Literal["trapezoidal", "cycloidal"]
+
+
+class TestTReference(StrictModel):
+    """A published Test T optimum to compare against."""
+
+    T_s: float = Field(gt=0)
+    E_J: float = Field(gt=0)
+
+
+class TestT1Reference(StrictModel):
+    """A published Test t1 optimum to compare against."""
+
+    t1_over_T: float = Field(gt=0, le=0.5)
+    E_J: float = Field(gt=0)
+
+
+class AxisReference(StrictModel):
+    """Published minimum-energy solutions (e.g. Carabin Table 2), per profile kind."""
+
+    label: str = "reference"
+    test_T: dict[ProfileName, TestTReference] = Field(default_factory=dict)
+    test_t1: dict[ProfileName, TestT1Reference] = Field(default_factory=dict)
+    reduction_T_pct: dict[ProfileName, float] = Field(default_factory=dict)
+
+
+class CartesianAxisScenario(StrictModel):
+    """One axis, its drive, and the two minimum-energy tests of Carabin Sec. 3."""
+
+    kind: Literal["cartesian_axis"]
+    name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    description: str = ""
+    model: str | None = None  # MJCF path, relative to the scenario file; None: bundled
+    axis: AxisParams = AxisParams()
+    path_length_m: float = 0.25  # L, Carabin Sec. 4.1
+    dt_s: float = 1e-3  # sample step of the simulated profiles
+    profiles: tuple[ProfileName, ...] = ("trapezoidal", "cycloidal")
+    regenerative: bool = True  # False: positive-only accounting, Carabin (11)
+    test_T: TestTConfig = TestTConfig()
+    test_t1: TestT1Config = TestT1Config()
+    reference: AxisReference | None = None
+
+    @field_validator("path_length_m", "dt_s")
+    @classmethod
+    def _positive(cls, value: float, info) -> float:
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{info.field_name} = {value!r}: must be > 0")
+        return value
+
+    @field_validator("dt_s")
+    @classmethod
+    def _dt_small(cls, value: float) -> float:
+        if value > 0.05:
+            raise ValueError(f"dt_s = {value!r} s: must be <= 0.05 s to resolve the moves")
+        return value
+
+    @field_validator("profiles")
+    @classmethod
+    def _unique(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        if not value or len(set(value)) != len(value):
+            raise ValueError(f"profiles = {list(value)!r}: must list each kind once, at least one")
+        return value

@@ -1,0 +1,40 @@
+"""Shared fixtures: repository paths and the bundled Cartesian axis."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def axis_scene() -> Path:
+    return REPO / "mjcf" / "cartesian_axis" / "scene.xml"
+
+
+@pytest.fixture()
+def axis(axis_scene):
+    from energy_sim.cartesian_axis import CartesianAxis
+
+    return CartesianAxis(axis_scene)
+
+
+def assert_close(actual, expected, rtol: float, atol: float = 0.0, what: str = "") -> None:
+    """Approx-equal helper whose failure prints both sides and the worst error."""
+    a, e = np.asarray(actual, dtype=float), np.asarray(expected, dtype=float)
+    err = np.abs(a - e)
+    tol = atol + rtol * np.abs(e)
+    if not np.all(err <= tol):
+        k = int(np.argmax(err - tol))
+        raise AssertionError(
+            f"{what}: actual {a.flat[k]!r} vs expected {e.flat[k]!r} "
+            f"(abs err {err.flat[k]:.3e}, allowed {tol.flat[k]:.3e}, rtol={rtol}, atol={atol})"
+        )

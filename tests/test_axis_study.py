@@ -1,0 +1,89 @@
+"""Carabin Table 2 from the bundled scenario, and the optimiser itself."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from energy_sim.axis_study import TestT1Config, TestTConfig, minimise_on_grid, run_axis_study
+from energy_sim.exceptions import ParameterError
+
+# Carabin & Scalera (2020) Table 2, theoretical columns, and Sec. 4.1's saving.
+TABLE_2 = {
+    "trapezoidal": {"T": (1.37, 137.9), "t1": (0.333, 145.9)},
+    "cycloidal": {"T": (1.45, 140.1), "t1": (0.333, 152.2)},
+}
+TOL = 0.005  # the issue's acceptance: within 0.5 %
+
+
+@pytest.fixture(scope="module")
+def study(repo_root):
+    from energy_sim.cartesian_axis import CartesianAxis
+
+    axis = CartesianAxis(repo_root / "mjcf" / "cartesian_axis" / "scene.xml")
+    return run_axis_study(
+        axis, ("trapezoidal", "cycloidal"), 0.25, 1e-3, TestTConfig(), TestT1Config()
+    )
+
+
+@pytest.mark.parametrize("kind", ["trapezoidal", "cycloidal"])
+@pytest.mark.parametrize("source", ["sim", "closed"])
+def test_table_2_reproduced(study, kind, source):
+    T_ref, E_T_ref = TABLE_2[kind]["T"]
+    r_ref, E_r_ref = TABLE_2[kind]["t1"]
+    tT = getattr(study.test_T[kind], source)
+    t1 = getattr(study.test_t1[kind], source)
+    # Table 2 rounds T to 0.01 s and t1/T to 0.001: compare within 0.5 % of the value
+    assert tT.x == pytest.approx(T_ref, rel=TOL)
+    assert tT.E_J == pytest.approx(E_T_ref, rel=TOL)
+    assert t1.x == pytest.approx(r_ref, rel=TOL)
+    assert t1.E_J == pytest.approx(E_r_ref, rel=TOL)
+    assert not tT.at_bound and not t1.at_bound
+
+
+def test_trapezoidal_saving_against_0_7_s(study):
+    assert study.test_T["trapezoidal"].reduction_pct() == pytest.approx(27.5, abs=0.1)
+    # the cycloidal saving follows from the same model: 32.8 %, where the paper
+    # prints 33.6 % (noted in the README's errata list)
+    assert study.test_T["cycloidal"].reduction_pct() == pytest.approx(32.76, abs=0.05)
+
+
+def test_simulated_and_closed_form_optima_agree(study):
+    for kind in ("trapezoidal", "cycloidal"):
+        for res in (study.test_T[kind], study.test_t1[kind]):
+            assert res.sim.x == pytest.approx(res.closed.x, rel=1e-4)
+            assert res.sim.E_J == pytest.approx(res.closed.E_J, rel=1e-6)
+            np.testing.assert_allclose(res.curve.sim_J, res.curve.closed_J, rtol=1e-6)
+
+
+def test_minimiser_finds_the_global_of_two_local_minima():
+    def f(x: float) -> float:  # local minimum near 1 (value 0.5), global near 3 (value 0)
+        return min((x - 1) ** 2 + 0.5, 2 * (x - 3) ** 2)
+
+    grid = np.linspace(0, 4, 41)
+    opt = minimise_on_grid(f, grid, np.array([f(x) for x in grid]))
+    assert opt.x == pytest.approx(3.0, abs=1e-4) and opt.E_J == pytest.approx(0.0, abs=1e-8)
+    assert not opt.at_bound
+
+
+def test_minimum_on_the_edge_is_flagged():
+    grid = np.linspace(1, 2, 11)
+    opt = minimise_on_grid(math.exp, grid, np.exp(grid))
+    assert opt.at_bound and opt.x == pytest.approx(1.0, abs=1e-4)
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "message"),
+    [
+        (TestTConfig, {"T_range_s": (2.0, 0.7)}, "T_range_s = [2.0, 0.7]: must satisfy 0 < low"),
+        (TestTConfig, {"t1_over_T": 0.6}, "t1_over_T = 0.6: must be in (0, 0.5]"),
+        (TestT1Config, {"T_s": -1.0}, "T_s = -1.0 s: must be > 0"),
+        (TestT1Config, {"t1_over_T_range": (0.2, 0.7)}, "high <= 0.5"),
+    ],
+)
+def test_bad_test_configs(cls, kwargs, message):
+    with pytest.raises(ParameterError) as err:
+        cls(**kwargs)
+    assert message in str(err.value)

@@ -1,0 +1,48 @@
+"""Packaging: public API, no heavy imports at import time, one CLI entry."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import tomllib
+
+import energy_sim
+
+
+def test_all_names_exist():
+    assert isinstance(energy_sim.__all__, tuple)
+    for name in energy_sim.__all__:
+        assert hasattr(energy_sim, name), name
+
+
+def test_import_does_not_pull_rerun_or_matplotlib():
+    code = (
+        "import sys, energy_sim, energy_sim.run, energy_sim.scenario\n"
+        "bad = [m for m in ('rerun', 'matplotlib', 'dm_control') if m in sys.modules]\n"
+        "print(','.join(bad))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == ""
+
+
+def test_console_script_is_the_run_module(repo_root):
+    meta = tomllib.loads((repo_root / "pyproject.toml").read_text())
+    assert meta["project"]["scripts"]["energy-sim"] == "energy_sim.run:console_main"
+    assert "test" in meta["project"]["optional-dependencies"]
+
+
+def test_exception_tree():
+    assert issubclass(energy_sim.ScenarioError, energy_sim.EnergySimError)
+    assert issubclass(energy_sim.ParameterError, ValueError)
+
+
+def test_ci_runs_exactly_the_readme_test_command(repo_root):
+    import re
+
+    ci = (repo_root / ".ci" / "run").read_text()
+    cmd = re.search(r"^TEST_CMD='(.+)'$", ci, re.M).group(1)
+    readme = (repo_root / "README.md").read_text()
+    blocks = re.findall(r"```sh\n(.+?)\n```", readme, re.S)
+    assert cmd in blocks[:2], "the README quick start's second command is the CI test command"
+    assert "venv" in ci and "python -m energy_sim.run scenarios/" in blocks[0]

@@ -1,0 +1,95 @@
+"""The command line end to end: report, results.json, figures; bad input → exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from energy_sim.run import main
+
+
+@pytest.fixture(scope="module")
+def axis_run(repo_root, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "axis"
+    rc = main([str(repo_root / "scenarios" / "cartesian_axis.yaml"), "--out", str(out), "--quiet"])
+    return rc, out
+
+
+def test_cli_writes_results_and_figures(axis_run):
+    rc, out = axis_run
+    assert rc == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "energy_vs_T.png", "energy_vs_t1.png", "report.txt", "results.json",
+    ]  # fmt: skip
+    for png in out.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_results_json_schema_and_values(axis_run):
+    _, out = axis_run
+    res = json.loads((out / "results.json").read_text())
+    tT, t1 = res["test_T"], res["test_t1"]
+    assert tT["trapezoidal"]["T_s"] == pytest.approx(1.37, rel=5e-3)
+    assert tT["trapezoidal"]["E_J"] == pytest.approx(137.9, rel=5e-3)
+    assert tT["cycloidal"]["T_s"] == pytest.approx(1.45, rel=5e-3)
+    assert tT["cycloidal"]["E_J"] == pytest.approx(140.1, rel=5e-3)
+    assert t1["trapezoidal"]["t1_over_T"] == pytest.approx(0.333, rel=5e-3)
+    assert t1["trapezoidal"]["E_J"] == pytest.approx(145.9, rel=5e-3)
+    assert t1["cycloidal"]["E_J"] == pytest.approx(152.2, rel=5e-3)
+    for test, key in (("test_T", "T_s"), ("test_t1", "t1_over_T")):
+        for kind in ("trapezoidal", "cycloidal"):
+            entry = res[test][kind]
+            assert set(entry["closed_form"]) == {key, "E_J"}
+            assert entry["closed_form"]["E_J"] == pytest.approx(entry["E_J"], rel=1e-6)
+            assert len(entry["curve"][key]) == len(entry["curve"]["E_J"]) > 10
+    assert tT["trapezoidal"]["compare"]["reduction_pct"] == pytest.approx(27.5, abs=0.1)
+
+
+def test_report_is_table_2(axis_run, capsys):
+    _, out = axis_run
+    text = (out / "report.txt").read_text()
+    assert "Trapezoidal  T     T = 1.371 s  E = 137.9 J" in text
+    assert "Cycloidal    T     T = 1.445 s  E = 140.1 J" in text
+    assert "saves 27.5 % against T = 0.7 s" in text
+
+
+def test_bad_input_exits_2_without_traceback_or_output(repo_root, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    text = (repo_root / "scenarios" / "cartesian_axis.yaml").read_text()
+    bad.write_text(text.replace("winding_resistance_ohm: 3.65", "winding_resistance_ohm: -1"))
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "energy_sim.run", str(bad), "--out", str(out)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    assert "axis.winding_resistance_ohm = -1.0 ohm: must be > 0" in lines[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == [bad]
+
+
+def test_failure_during_run_leaves_previous_output(tmp_path, monkeypatch, repo_root):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("old")
+
+    def boom(*args, **kwargs):
+        from energy_sim.exceptions import ModelError
+
+        raise ModelError("synthetic failure while writing figures")
+
+    monkeypatch.setattr("energy_sim.axis_report.write_figures", boom)
+    rc = main([str(repo_root / "scenarios" / "cartesian_axis.yaml"), "--out", str(out), "--quiet"])
+    assert rc == 2
+    assert [p.name for p in tmp_path.iterdir()] == ["out"], "temporary folder removed"
+    assert (out / "keep.txt").read_text() == "old"
+
+
+def test_missing_scenario_file(tmp_path, capsys):
+    assert main([str(tmp_path / "nope.yaml")]) == 2
+    assert "scenario file not found" in capsys.readouterr().err
