@@ -14,7 +14,8 @@ def format_table(study: AxisStudy, reference: Any = None) -> str:
     """Carabin Table 2 layout: optimum per profile and test, energy per round trip."""
     acct = "regenerative drive, Carabin (4)" if study.regenerative else "positive power only, (11)"
     ref_label = getattr(reference, "label", None)
-    head = f"{'Trajectory':<12} {'Test':<5} {'Closed form (7)/(8)':<28} {'MuJoCo simulation':<28}"
+    closed_head = "Closed form (7)/(8)" if study.regenerative else "Closed form, signed (4)"
+    head = f"{'Trajectory':<12} {'Test':<5} {closed_head:<28} {'MuJoCo simulation':<28}"
     if reference is not None:
         head += f" {ref_label}"
     lines = [

@@ -87,3 +87,17 @@ def test_bad_test_configs(cls, kwargs, message):
     with pytest.raises(ParameterError) as err:
         cls(**kwargs)
     assert message in str(err.value)
+
+
+def test_positive_only_accounting_costs_more(repo_root):
+    """Carabin (11): a drive that cannot regenerate draws more; fast moves most."""
+    from energy_sim.cartesian_axis import CartesianAxis
+
+    axis = CartesianAxis(repo_root / "mjcf" / "cartesian_axis" / "scene.xml")
+    cfg_T, cfg_t1 = TestTConfig(T_range_s=(0.7, 2.0), points=5), TestT1Config(points=5)
+    signed = run_axis_study(axis, ("cycloidal",), 0.25, 2e-3, cfg_T, cfg_t1, regenerative=True)
+    drawn = run_axis_study(axis, ("cycloidal",), 0.25, 2e-3, cfg_T, cfg_t1, regenerative=False)
+    s, d = signed.test_T["cycloidal"].curve, drawn.test_T["cycloidal"].curve
+    np.testing.assert_allclose(s.closed_J, d.closed_J)  # the closed form is signed (4)
+    assert np.all(d.sim_J >= s.sim_J - 1e-9)
+    assert d.sim_J[0] - s.sim_J[0] > d.sim_J[-1] - s.sim_J[-1] >= 0
