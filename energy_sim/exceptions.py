@@ -32,6 +32,10 @@ class TrajectoryError(EnergySimError):
     """A motion profile or trajectory cannot be generated as asked."""
 
 
+class DataError(EnergySimError):
+    """A measured data file (e.g. a process-state log) is malformed."""
+
+
 class DriveError(EnergySimError):
     """The electrical drive chain was fed inconsistent inputs (shapes, steps)."""
 

@@ -11,6 +11,7 @@ what is allowed.
 from __future__ import annotations
 
 import dataclasses
+import re
 import typing
 from pathlib import Path
 from typing import Any
@@ -64,11 +65,12 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
     """All errors of ``exc`` in one line: ``path = value: what is allowed``."""
     parts = []
     for err in exc.errors(include_url=False):
-        loc = [p for p in err["loc"] if not _is_union_tag(p)]
+        loc, node = _walk(model, list(err["loc"]))
         path = _dotted(loc)
         kind = err["type"]
         if kind in ("extra_forbidden", "unexpected_keyword_argument"):
-            allowed = _allowed_keys(model, loc[:-1])
+            _, parent = _walk(model, list(err["loc"])[:-1])
+            allowed = _field_names(parent)
             hint = f"; allowed keys: {', '.join(allowed)}" if allowed else ""
             parts.append(f"{path}: unknown key{hint}")
         elif kind in ("missing", "missing_keyword_argument", "missing_argument"):
@@ -79,6 +81,12 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
         elif kind == "value_error":
             msg = str(err["ctx"]["error"]) if "ctx" in err else err["msg"]
             parts.append(_merge_path(path, msg))
+        elif kind in ("union_tag_invalid", "union_tag_not_found"):
+            tags = ", ".join(_union_tags(node))
+            value = err.get("input")
+            tag = value.get("type") if isinstance(value, dict) else None
+            what = f"type = {tag!r} is unknown" if tag is not None else "needs a 'type:' key"
+            parts.append(f"{path}: {what}; allowed types: {tags}")
         else:
             value = err.get("input")
             msg = err["msg"][:1].lower() + err["msg"][1:]
@@ -91,17 +99,56 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
 def _merge_path(path: str, msg: str) -> str:
     """Turn ``("axis", "R_ohm = -1: ...")`` into ``axis.R_ohm = -1: ...``."""
     head = msg.split(" ", 1)[0]
-    if msg.startswith(f"{head} = ") and head.isidentifier():
+    if msg.startswith(f"{head} = ") and re.fullmatch(r"[A-Za-z_][\w.\[\]]*", head):
         if path == head or path.endswith(f".{head}"):
             return f"{path[: len(path) - len(head)]}{msg}"
         return f"{path}.{msg}" if path else msg
     return f"{path}: {msg}" if path else msg
 
 
-def _is_union_tag(part: Any) -> bool:
-    # pydantic inserts the member type name (e.g. "float", "function-after[...]")
-    # into the location of union members; they are not user keys.
-    return isinstance(part, str) and ("[" in part or part in ("float", "int", "str", "bool"))
+def _walk(model: Any, loc: list[Any]) -> tuple[list[Any], Any]:
+    """The user-visible part of ``loc`` and the schema node it ends at.
+
+    pydantic inserts union member names and discriminator tags into error
+    locations; they are not keys the user wrote, so they are dropped here (a
+    tag selects the member of a tagged union).
+    """
+    shown: list[Any] = []
+    node = model
+    for part in loc:
+        members = _union_members(node)
+        if members and isinstance(part, str):
+            tagged = {t: m for m in members for t in _tags_of(m)}
+            if part in tagged:
+                node = tagged[part]
+                continue
+            if "[" in part or part in ("float", "int", "str", "bool", "none"):
+                continue
+        if isinstance(part, str) and ("[" in part or part in ("float", "int", "str", "bool")):
+            continue
+        shown.append(part)
+        node = _child_type(node, part) if node is not None else None
+    return shown, node
+
+
+def _union_members(node: Any) -> list[Any]:
+    while typing.get_origin(node) is typing.Annotated:
+        node = typing.get_args(node)[0]
+    if typing.get_origin(node) is typing.Union or str(typing.get_origin(node)) == (
+        "<class 'types.UnionType'>"
+    ):
+        return [a for a in typing.get_args(node) if a is not type(None)]
+    return []
+
+
+def _tags_of(member: Any) -> list[str]:
+    if isinstance(member, type) and issubclass(member, BaseModel) and "type" in member.model_fields:
+        return [str(a) for a in typing.get_args(member.model_fields["type"].annotation)]
+    return []
+
+
+def _union_tags(node: Any) -> list[str]:
+    return [t for m in _union_members(node) for t in _tags_of(m)]
 
 
 def _dotted(loc: list[Any]) -> str:
@@ -116,16 +163,6 @@ def _short(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _allowed_keys(model: Any, loc: list[Any]) -> list[str]:
-    """Field names of the schema node at ``loc`` below ``model`` (best effort)."""
-    node = model
-    for part in loc:
-        node = _child_type(node, part)
-        if node is None:
-            return []
-    return _field_names(node)
-
-
 def _field_names(node: Any) -> list[str]:
     if isinstance(node, type) and issubclass(node, BaseModel):
         return list(node.model_fields)
@@ -136,6 +173,8 @@ def _field_names(node: Any) -> list[str]:
 
 def _child_type(node: Any, part: Any) -> Any:
     node = _unwrap(node)
+    if _union_members(node):
+        return node  # a tagged union is resolved by the next location part
     origin = typing.get_origin(node)
     if origin in (list, tuple) and isinstance(part, int):
         return _unwrap(typing.get_args(node)[0])
@@ -150,15 +189,13 @@ def _child_type(node: Any, part: Any) -> Any:
 
 
 def _unwrap(tp: Any) -> Any:
-    """Strip Optional/Annotated so that the structured type is left."""
+    """Strip Annotated and Optional; a union of several types is kept."""
     while True:
-        origin = typing.get_origin(tp)
-        if origin is typing.Annotated:
+        if typing.get_origin(tp) is typing.Annotated:
             tp = typing.get_args(tp)[0]
             continue
-        if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
-            args = [a for a in typing.get_args(tp) if a is not type(None)]
-            structured = [a for a in args if _field_names(a) or typing.get_origin(a)]
-            tp = structured[0] if structured else args[0]
+        members = _union_members(tp)
+        if len(members) == 1:
+            tp = members[0]
             continue
         return tp

@@ -1,0 +1,286 @@
+"""Robot programs: point-to-point moves, process standstills and the move home.
+
+A body-shop program (Meike Sec. IV-A) leaves home, visits process points with
+``ptp`` moves and ``standstill`` phases (welding, gripping, waiting), and ends
+with the move ``home``, the one move whose override ratio β is free to change
+(Meike (1), (44)-(47)). :class:`ProgramSpec` is the YAML schema; :func:`plan`
+turns it into timed segments of Ruckig moves (:mod:`energy_sim.trajectory`);
+:meth:`ProgramPlan.sample` samples them into arrays with the process-state
+signals of Meike Fig. 6 (APPL_RUN, IN_HOME, STOPPED).
+
+Sampling rule: every segment gets its own uniform grid, so that segment
+boundaries are sample instants (the signals' edges are exact). A segment of
+duration D gets n = ceil(D/dt) steps — except the move home, which is sampled
+at the nodes of its β = 1 reference mapped through t = t'/β (n = ceil(D·β/dt),
+real step ≤ dt/β). Its loads at any β then follow from the reference split by
+arithmetic (Meike (37)), sample for sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Annotated, Literal, NamedTuple
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from energy_sim.exceptions import TrajectoryError
+from energy_sim.scenario.base import StrictModel
+from energy_sim.trajectory import AxisLimits, PtpMove, check_override, plan_ptp
+
+
+class PtpStep(StrictModel):
+    """Synchronized point-to-point move to a named pose at an override ratio."""
+
+    type: Literal["ptp"]
+    to: str
+    override: float = 1.0
+
+    @field_validator("override")
+    @classmethod
+    def _override(cls, value: float) -> float:
+        return check_override(value)
+
+
+class StandstillStep(StrictModel):
+    """The robot stands still: ``process`` (welding, gripping) or ``wait``."""
+
+    type: Literal["standstill"]
+    duration_s: float
+    kind: Literal["process", "wait"] = "process"
+
+    @field_validator("duration_s")
+    @classmethod
+    def _duration(cls, value: float) -> float:
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"duration_s = {value!r} s: must be > 0")
+        return value
+
+
+class HomeStep(StrictModel):
+    """The last move, from the last process point home; β = ``override``."""
+
+    type: Literal["home"]
+    override: float = 1.0
+
+    @field_validator("override")
+    @classmethod
+    def _override(cls, value: float) -> float:
+        return check_override(value)
+
+
+Step = Annotated[PtpStep | StandstillStep | HomeStep, Field(discriminator="type")]
+
+
+class ProgramSpec(StrictModel):
+    """Named joint poses (degrees in YAML) and the sequence of steps."""
+
+    poses_deg: dict[str, tuple[float, ...]]
+    home_pose: str = "home"
+    steps: list[Step]
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ProgramSpec:
+        names = sorted(self.poses_deg)
+        if self.home_pose not in self.poses_deg:
+            raise ValueError(
+                f"home_pose = {self.home_pose!r}: unknown pose; allowed: {', '.join(names)}"
+            )
+        sizes = {len(v) for v in self.poses_deg.values()}
+        if len(sizes) != 1:
+            raise ValueError(f"poses_deg: every pose needs the same number of joints, got {sizes}")
+        for name, pose in self.poses_deg.items():
+            if not all(math.isfinite(x) for x in pose):
+                raise ValueError(f"poses_deg.{name} = {list(pose)!r}: values must be finite")
+        if not self.steps or self.steps[-1].type != "home":
+            raise ValueError("steps: the program must end with a step of type 'home'")
+        for i, step in enumerate(self.steps):
+            if step.type == "home" and i != len(self.steps) - 1:
+                raise ValueError(f"steps[{i}]: only the last step may be of type 'home'")
+            if step.type == "ptp" and step.to not in self.poses_deg:
+                raise ValueError(
+                    f"steps[{i}].to = {step.to!r}: unknown pose; allowed: {', '.join(names)}"
+                )
+        return self
+
+    def with_home_override(self, beta: float) -> ProgramSpec:
+        """The same program with the move home at override β."""
+        home = HomeStep(type="home", override=check_override(beta))
+        return self.model_copy(update={"steps": [*self.steps[:-1], home]})
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One timed phase of a planned program; times in s from program start."""
+
+    index: int  # step index in the program
+    kind: Literal["ptp", "standstill", "home"]
+    name: str  # e.g. "ptp -> weld1", "standstill (process)", "home"
+    t_start: float
+    t_end: float
+    override: float  # 1 for standstills
+    move: PtpMove | None  # None for standstills
+    pose: np.ndarray  # the pose held (standstill) or reached (move), (dof,) [rad]
+    standstill_kind: str | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return self.t_end - self.t_start
+
+
+class ProgramTimings(NamedTuple):
+    """Timings of Meike Sec. IV-A [s]: program duration t_c, last move t_h, standstills."""
+
+    t_c: float
+    t_h: float
+    standstills: tuple[float, ...]
+
+    @property
+    def t_o(self) -> float:
+        """Unchanged part of the program, t_c − t_h (Meike (46))."""
+        return self.t_c - self.t_h
+
+
+class ProgramSamples(NamedTuple):
+    """A sampled program. ``t`` (N,) is non-decreasing, segment-aligned.
+
+    q [rad], qd [rad/s], qdd [rad/s²] have shape (N, dof); ``segment`` (N,) is
+    the index into the plan's segments (−1 for the hold at home after the
+    program); the three process-state signals are (N,) booleans.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    segment: np.ndarray
+    APPL_RUN: np.ndarray
+    IN_HOME: np.ndarray
+    STOPPED: np.ndarray
+
+
+@dataclass(frozen=True)
+class ProgramPlan:
+    """Timed segments of a program; ``home_reference_s`` is the β = 1 home move time."""
+
+    segments: tuple[Segment, ...]
+    home_pose: np.ndarray
+    home_reference_s: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.segments[-1].t_end
+
+    def timings(self) -> ProgramTimings:
+        """t_c, t_h and the standstill durations from the segment table."""
+        home = self.segments[-1]
+        stand = tuple(s.duration_s for s in self.segments if s.kind == "standstill")
+        return ProgramTimings(self.duration_s, home.duration_s, stand)
+
+    def table(self) -> list[dict]:
+        """The segment table: start, end, kind, move id (for reports and CSV)."""
+        return [
+            {"index": s.index, "kind": s.kind, "name": s.name, "t_start_s": s.t_start,
+             "t_end_s": s.t_end, "override": s.override}
+            for s in self.segments
+        ]  # fmt: skip
+
+    def sample(self, dt_s: float, hold_until_s: float | None = None) -> ProgramSamples:
+        """Sample the program (and an optional hold at home until ``hold_until_s``)."""
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise TrajectoryError(f"dt_s = {dt_s!r} s: must be > 0")
+        end = self.duration_s
+        if hold_until_s is not None and not hold_until_s >= end:
+            raise TrajectoryError(
+                f"hold_until_s = {hold_until_s!r} s: must be >= the program duration {end!r} s"
+            )
+        parts = []
+        for k, seg in enumerate(self.segments):
+            ref = seg.duration_s * seg.override if seg.kind == "home" else seg.duration_s
+            n = max(1, math.ceil(ref / dt_s - 1e-9))
+            t = np.linspace(seg.t_start, seg.t_end, n + 1)[:-1]  # half-open [start, end)
+            if seg.move is None:
+                q = np.broadcast_to(seg.pose, (n, len(seg.pose))).copy()
+                zero = np.zeros_like(q)
+                parts.append((t, q, zero, zero.copy(), np.full(n, k), seg.kind == "standstill"))
+            else:
+                q, qd, qdd = seg.move.evaluate(t - seg.t_start)
+                parts.append((t, q, qd, qdd, np.full(n, k), False))
+        # the arrival home, then the optional hold at home
+        t_hold = np.array([end])
+        if hold_until_s is not None and hold_until_s > end:
+            n = max(1, math.ceil((hold_until_s - end) / dt_s - 1e-9))
+            t_hold = np.linspace(end, hold_until_s, n + 1)
+        q = np.broadcast_to(self.home_pose, (len(t_hold), len(self.home_pose))).copy()
+        zero = np.zeros_like(q)
+        parts.append((t_hold, q, zero, zero.copy(), np.full(len(t_hold), -1), True))
+        t = np.concatenate([p[0] for p in parts])
+        seg_idx = np.concatenate([p[4] for p in parts])
+        stopped = np.concatenate([np.full(len(p[0]), p[5]) for p in parts])
+        in_home = seg_idx == -1
+        return ProgramSamples(
+            t=t,
+            q=np.concatenate([p[1] for p in parts]),
+            qd=np.concatenate([p[2] for p in parts]),
+            qdd=np.concatenate([p[3] for p in parts]),
+            segment=seg_idx,
+            APPL_RUN=~in_home,
+            IN_HOME=in_home,
+            STOPPED=stopped | in_home,
+        )
+
+
+def plan(
+    spec: ProgramSpec,
+    limits: AxisLimits,
+    joint_ranges_rad: np.ndarray | None = None,
+    home_override: float | None = None,
+) -> ProgramPlan:
+    """Plan every move of ``spec`` with Ruckig; the move home at ``home_override``.
+
+    Poses are checked against ``joint_ranges_rad`` (dof, 2) if given. Raises
+    TrajectoryError naming the pose or move at fault.
+    """
+    poses = {k: np.radians(np.asarray(v, dtype=float)) for k, v in spec.poses_deg.items()}
+    for name, pose in poses.items():
+        if len(pose) != limits.dofs:
+            raise TrajectoryError(
+                f"pose {name!r}: {len(pose)} joint values, the robot has {limits.dofs} axes"
+            )
+        if joint_ranges_rad is not None:
+            _check_range(name, pose, np.asarray(joint_ranges_rad))
+    home = poses[spec.home_pose]
+    beta_home = spec.steps[-1].override if home_override is None else check_override(home_override)
+    segments: list[Segment] = []
+    t, here, here_name = 0.0, home, spec.home_pose
+    home_reference = 0.0
+    for i, step in enumerate(spec.steps):
+        if step.type == "standstill":
+            seg = Segment(i, "standstill", f"standstill {step.duration_s:g} s ({step.kind})",
+                          t, t + step.duration_s, 1.0, None, here, step.kind)  # fmt: skip
+        else:
+            target_name = step.to if step.type == "ptp" else spec.home_pose
+            beta = step.override if step.type == "ptp" else beta_home
+            label = (
+                f"{here_name} -> {target_name}" if step.type == "ptp" else f"home from {here_name}"
+            )
+            move = plan_ptp(here, poses[target_name], limits, beta, name=f"steps[{i}] {label}")
+            if step.type == "home":
+                home_reference = move.duration_s * beta
+            seg = Segment(
+                i, step.type, label, t, t + move.duration_s, beta, move, poses[target_name]
+            )
+            here, here_name = poses[target_name], target_name
+        segments.append(seg)
+        t = seg.t_end
+    return ProgramPlan(tuple(segments), home, home_reference)
+
+
+def _check_range(name: str, pose: np.ndarray, ranges: np.ndarray) -> None:
+    for j, (x, (lo, hi)) in enumerate(zip(pose, ranges, strict=True)):
+        if not lo <= x <= hi:
+            raise TrajectoryError(
+                f"pose {name!r}: A{j + 1} = {math.degrees(x):.2f} deg is outside the joint range "
+                f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg"
+            )
