@@ -7,7 +7,7 @@ from typing import Any
 
 from energy_sim.axis_study import AxisStudy, TestResult
 
-_NAMES = {"trapezoidal": "Trapezoidal", "cycloidal": "Cycloidal"}
+_NAMES = {"trapezoidal": "Trapezoidal", "cycloidal": "Cycloidal", "ruckig": "Ruckig"}
 
 
 def format_table(study: AxisStudy, reference: Any = None) -> str:
@@ -25,12 +25,16 @@ def format_table(study: AxisStudy, reference: Any = None) -> str:
         "-" * len(head),
     ]
     for kind in study.test_T:
-        for test, key, res in (
-            ("T", "T", study.test_T[kind]),
-            ("t1", "t1/T", study.test_t1[kind]),
-        ):
+        rows = [("T", "T", study.test_T[kind])]
+        if kind in study.test_t1:
+            rows.append(("t1", "t1/T", study.test_t1[kind]))
+        for test, key, res in rows:
             fmt = "{:.3f}" if key == "t1/T" else "{:.3f} s"
-            closed = f"{key} = {fmt.format(res.closed.x)}  E = {res.closed.E_J:.1f} J"
+            closed = (
+                f"{key} = {fmt.format(res.closed.x)}  E = {res.closed.E_J:.1f} J"
+                if res.closed is not None
+                else "(no closed form)"
+            )
             sim = f"{key} = {fmt.format(res.sim.x)}  E = {res.sim.E_J:.1f} J"
             if res.sim.at_bound:
                 sim += " (at range edge)"
@@ -40,20 +44,31 @@ def format_table(study: AxisStudy, reference: Any = None) -> str:
             lines.append(row)
     lines.append("")
     for kind in study.test_T:
-        rT, r1 = study.test_T[kind], study.test_t1[kind]
+        rT = study.test_T[kind]
         ref = getattr(reference, "reduction_T_pct", {}).get(kind) if reference else None
         ref_text = f" ({ref_label}: {ref:g} %)" if ref is not None else ""
-        lines.append(
+        text = (
             f"{_NAMES[kind]}: Test T optimum saves {rT.reduction_pct():.1f} % against "
-            f"T = {rT.compare_x:g} s{ref_text}; Test t1 optimum saves "
-            f"{r1.reduction_pct():.1f} % against t1/T = {r1.compare_x:g}."
+            f"T = {rT.compare_x:.3g} s{ref_text}"
+        )
+        if kind in study.test_t1:
+            r1 = study.test_t1[kind]
+            text += (
+                f"; Test t1 optimum saves {r1.reduction_pct():.1f} % against "
+                f"t1/T = {r1.compare_x:g}"
+            )
+        lines.append(text + ".")
+    if study.ruckig_T_min_s is not None:
+        lines.append(
+            f"Ruckig: jerk-limited move at override 1 takes T_O = {study.ruckig_T_min_s:.3f} s; "
+            "T = T_O/beta (limit scaling v*beta, a*beta^2, j*beta^3)."
         )
     return "\n".join(lines)
 
 
 def _reference_cell(reference: Any, test: str, kind: str, key: str, res: TestResult) -> str:
     table = reference.test_T if test == "T" else reference.test_t1
-    ref = table.get(kind)
+    ref = table.get(kind) if kind in ("trapezoidal", "cycloidal") else None
     if ref is None:
         return "-"
     x = ref.T_s if test == "T" else ref.t1_over_T
@@ -65,22 +80,23 @@ def results_dict(study: AxisStudy, scenario_name: str) -> dict[str, Any]:
     """The content of ``results.json``: optima from simulation, closed form beside."""
 
     def entry(res: TestResult, key: str) -> dict[str, Any]:
+        closed = res.closed is not None
         return {
             key: res.sim.x,
             "E_J": res.sim.E_J,
             "at_range_edge": res.sim.at_bound,
-            "closed_form": {key: res.closed.x, "E_J": res.closed.E_J},
+            "closed_form": {key: res.closed.x, "E_J": res.closed.E_J} if closed else None,
             "compare": {
                 key: res.compare_x,
                 "E_J": res.compare_sim_J,
-                "E_closed_form_J": res.compare_closed_J,
+                "E_closed_form_J": res.compare_closed_J if closed else None,
                 "reduction_pct": res.reduction_pct("sim"),
-                "reduction_closed_form_pct": res.reduction_pct("closed"),
+                "reduction_closed_form_pct": res.reduction_pct("closed") if closed else None,
             },
             "curve": {
                 key: res.curve.x.tolist(),
-                "E_J": res.curve.sim_J.tolist(),
-                "E_closed_form_J": res.curve.closed_J.tolist(),
+                "E_J": _nulls(res.curve.sim_J),
+                "E_closed_form_J": _nulls(res.curve.closed_J) if closed else None,
             },
         }
 
@@ -95,7 +111,13 @@ def results_dict(study: AxisStudy, scenario_name: str) -> dict[str, Any]:
         "dt_s": study.dt_s,
         "test_T": {k: entry(r, "T_s") for k, r in study.test_T.items()},
         "test_t1": {k: entry(r, "t1_over_T") for k, r in study.test_t1.items()},
+        "ruckig_T_O_s": study.ruckig_T_min_s,
     }
+
+
+def _nulls(values: Any) -> list[float | None]:
+    """A JSON list with null where the value is undefined (NaN)."""
+    return [None if v != v else float(v) for v in values]
 
 
 def write_figures(study: AxisStudy, out_dir: Path) -> list[Path]:
@@ -108,6 +130,8 @@ def write_figures(study: AxisStudy, out_dir: Path) -> list[Path]:
         ("test_t1", "t1/T  (T fixed)", "energy_vs_t1.png"),
     ):
         results = getattr(study, test)
+        if not results:
+            continue
         title = (
             "Test T: energy per round trip"
             if test == "test_T"

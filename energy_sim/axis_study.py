@@ -10,6 +10,7 @@ Carabin Table 2.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -18,9 +19,9 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from energy_sim.axis_closed_form import round_trip_energy
-from energy_sim.cartesian_axis import CartesianAxis
+from energy_sim.cartesian_axis import AxisMotionLimits, CartesianAxis
 from energy_sim.exceptions import ParameterError
-from energy_sim.profiles import PtpProfile
+from energy_sim.profiles import PtpProfile, RuckigProfile
 from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
 
 
@@ -95,11 +96,11 @@ class Curve(NamedTuple):
 
 @dataclass(frozen=True)
 class TestResult:
-    """One test for one profile kind."""
+    """One test for one profile kind; ``closed`` is None where no closed form exists."""
 
     __test__ = False
 
-    closed: Optimum
+    closed: Optimum | None
     sim: Optimum
     curve: Curve
     compare_x: float
@@ -107,23 +108,29 @@ class TestResult:
     compare_sim_J: float
 
     def reduction_pct(self, source: str = "sim") -> float:
-        """Saving of the optimum against the comparison point [%]."""
-        opt, ref = (
-            (self.sim.E_J, self.compare_sim_J) if source == "sim" else
-            (self.closed.E_J, self.compare_closed_J)
-        )  # fmt: skip
+        """Saving of the optimum against the comparison point [%] (NaN if undefined)."""
+        if source == "sim":
+            opt, ref = self.sim.E_J, self.compare_sim_J
+        else:
+            opt = self.closed.E_J if self.closed is not None else math.nan
+            ref = self.compare_closed_J
         return 100.0 * (1.0 - opt / ref)
 
 
 @dataclass(frozen=True)
 class AxisStudy:
-    """Both tests for every profile kind; ``regenerative`` tells the accounting."""
+    """Both tests for every profile kind; ``regenerative`` tells the accounting.
+
+    The ``ruckig`` kind has no t1 parameter and no closed form: it appears in
+    ``test_T`` only, simulated, with T = T_O/β for overrides β in (0, 1].
+    """
 
     L_m: float
     dt_s: float
     regenerative: bool
     test_T: dict[str, TestResult] = field(default_factory=dict)
     test_t1: dict[str, TestResult] = field(default_factory=dict)
+    ruckig_T_min_s: float | None = None  # T_O, the ruckig move at β = 1
 
 
 def run_axis_study(
@@ -135,21 +142,27 @@ def run_axis_study(
     test_t1: TestT1Config,
     regenerative: bool = True,
     progress: Callable[[str], None] | None = None,
+    ruckig_limits: AxisMotionLimits | None = None,
 ) -> AxisStudy:
     """Solve Test T and Test t1 for each profile kind, closed form and simulation."""
-    study = AxisStudy(L_m=L_m, dt_s=dt_s, regenerative=regenerative)
+    grid_T = np.linspace(*test_T.T_range_s, test_T.points)
+    T_min = None
+    study_T: dict[str, TestResult] = {}
+    study_t1: dict[str, TestResult] = {}
     for kind in kinds:
         if progress:
             progress(f"{kind}: Test T")
+        if kind == "ruckig":
+            lim = ruckig_limits or AxisMotionLimits.from_drive(axis.params)
+            T_min = RuckigProfile(L_m, lim.v_max_m_s, lim.a_max_m_s2, lim.j_max_m_s3).T_s
+            study_T[kind] = _solve_ruckig(axis, L_m, lim, T_min, grid_T, test_T, dt_s, regenerative)
+            continue
         r = test_T.t1_over_T
 
         def prof_T(T: float, kind: str = kind, r: float = r) -> PtpProfile:
             return PtpProfile(kind, L_m, T, r * T, r * T)
 
-        study.test_T[kind] = _solve(
-            axis, prof_T, np.linspace(*test_T.T_range_s, test_T.points),
-            test_T.compare_T_s, dt_s, regenerative,
-        )  # fmt: skip
+        study_T[kind] = _solve(axis, prof_T, grid_T, test_T.compare_T_s, dt_s, regenerative)
         if progress:
             progress(f"{kind}: Test t1")
         T = test_t1.T_s
@@ -157,15 +170,15 @@ def run_axis_study(
         def prof_t1(x: float, kind: str = kind, T: float = T) -> PtpProfile:
             return PtpProfile(kind, L_m, T, x * T, x * T)
 
-        study.test_t1[kind] = _solve(
+        study_t1[kind] = _solve(
             axis, prof_t1, np.linspace(*test_t1.t1_over_T_range, test_t1.points),
             test_t1.compare_t1_over_T, dt_s, regenerative,
         )  # fmt: skip
-    return study
+    return AxisStudy(L_m, dt_s, regenerative, study_T, study_t1, T_min)
 
 
 def simulated_round_trip_J(
-    axis: CartesianAxis, profile: PtpProfile, dt_s: float, regenerative: bool = True
+    axis: CartesianAxis, profile: PtpProfile | RuckigProfile, dt_s: float, regenerative: bool = True
 ) -> float:
     """Round-trip energy [J] from the MuJoCo simulation of both moves."""
     out, back = axis.round_trip(profile.sample(dt_s))
@@ -195,6 +208,44 @@ def _solve(
         compare_x=compare_x,
         compare_closed_J=closed(compare_x),
         compare_sim_J=sim(compare_x),
+    )
+
+
+def _solve_ruckig(
+    axis: CartesianAxis,
+    L_m: float,
+    lim: AxisMotionLimits,
+    T_min: float,
+    grid: np.ndarray,
+    cfg: TestTConfig,
+    dt_s: float,
+    regenerative: bool,
+) -> TestResult:
+    """Test T for the Ruckig move: T = T_O/β, so only T >= T_O is reachable."""
+
+    def sim(T: float) -> float:
+        prof = RuckigProfile(
+            L_m, lim.v_max_m_s, lim.a_max_m_s2, lim.j_max_m_s3, min(1.0, T_min / T)
+        )
+        return simulated_round_trip_J(axis, prof, dt_s, regenerative)
+
+    valid = grid[grid >= T_min]
+    if len(valid) < 3:
+        raise ParameterError(
+            f"test_T.T_range_s = {list(cfg.T_range_s)!r}: the ruckig move takes at least "
+            f"{T_min:.3f} s at override 1; the range needs 3 grid points above it"
+        )
+    sim_valid = np.array([sim(T) for T in valid])
+    sim_curve = np.full(len(grid), math.nan)
+    sim_curve[grid >= T_min] = sim_valid
+    compare = cfg.compare_T_s if cfg.compare_T_s >= T_min else float(valid[0])
+    return TestResult(
+        closed=None,
+        sim=minimise_on_grid(sim, valid, sim_valid),
+        curve=Curve(grid, np.full(len(grid), math.nan), sim_curve),
+        compare_x=compare,
+        compare_closed_J=math.nan,
+        compare_sim_J=sim(compare),
     )
 
 

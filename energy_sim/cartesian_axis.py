@@ -86,6 +86,42 @@ class AxisParams:
         return self.load_mass_kg * self.gravity_m_s2 * math.sin(math.radians(self.incline_deg))
 
 
+@dataclass(frozen=True)
+class AxisMotionLimits:
+    """Kinematic limits of the carriage for Ruckig moves [m/s, m/s², m/s³]."""
+
+    __pydantic_config__ = STRICT_DATACLASS_CONFIG
+
+    v_max_m_s: float
+    a_max_m_s2: float
+    j_max_m_s3: float
+
+    def __post_init__(self) -> None:
+        check_positive("v_max_m_s", self.v_max_m_s, "m/s")
+        check_positive("a_max_m_s2", self.a_max_m_s2, "m/s^2")
+        check_positive("j_max_m_s3", self.j_max_m_s3, "m/s^3")
+
+    @classmethod
+    def from_drive(cls, p: AxisParams, jerk_time_s: float = 0.05) -> AxisMotionLimits:
+        """Limits the drive allows (estimate, from Carabin Table 1).
+
+        v: the motor's maximum speed, n_max·2π/60·K_r. a: the peak torque left
+        after Coulomb friction (and the load's weight on an incline) over the
+        inertia seen by the motor, (τ_max − (f_s + m·g·sin θ)·K_r)/(j_m/K_r + m·K_r).
+        j: a reached in ``jerk_time_s`` (0.05 s, an estimate: no jerk limit is
+        published for this axis).
+        """
+        v = p.max_motor_speed_rpm * 2 * math.pi / 60 * p.K_r
+        spare = p.max_motor_torque_Nm - (p.coulomb_friction_N + abs(p.gravity_along_axis_N)) * p.K_r
+        if spare <= 0:
+            raise ParameterError(
+                f"max_motor_torque_Nm = {p.max_motor_torque_Nm!r}: does not overcome friction "
+                "and load; no motion is possible"
+            )
+        a = spare / (p.motor_inertia_kg_m2 / p.K_r + p.load_mass_kg * p.K_r)
+        return cls(v, a, a / jerk_time_s)
+
+
 class MoveResult(NamedTuple):
     """One simulated move. Arrays have shape (N,); energies in J.
 

@@ -20,9 +20,14 @@ def plot_energy_curves(results: dict[str, Any], xlabel: str, title: str, path: P
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
     for kind, res in results.items():
-        (line,) = ax.plot(res.curve.x, res.curve.closed_J, "-", label=f"{kind}, closed form")
-        ax.plot(res.curve.x, res.curve.sim_J, "o", ms=3, color=line.get_color(),
-                label=f"{kind}, MuJoCo simulation")  # fmt: skip
+        if res.closed is not None:
+            (line,) = ax.plot(res.curve.x, res.curve.closed_J, "-", label=f"{kind}, closed form")
+            color, style = line.get_color(), "o"
+        else:
+            color, style = None, "s-"
+        (pts,) = ax.plot(res.curve.x, res.curve.sim_J, style, ms=3, color=color,
+                         label=f"{kind}, MuJoCo simulation")  # fmt: skip
+        line = pts
         ax.plot([res.sim.x], [res.sim.E_J], "*", ms=14, color=line.get_color(), mec="k",
                 label=f"{kind} optimum: {res.sim.x:.3g}, {res.sim.E_J:.1f} J")  # fmt: skip
     ax.set_xlabel(xlabel)

@@ -154,3 +154,43 @@ def _cycloidal(p: PtpProfile, k: int, t: np.ndarray) -> tuple[np.ndarray, ...]:
         0.5 * v0 * (1 + np.cos(w3 * tp)),
         -0.5 * v0 * w3 * np.sin(w3 * tp),
     )
+
+
+@dataclass(frozen=True)
+class RuckigProfile:
+    """A Ruckig jerk-limited rest-to-rest move over ``L_m`` at override ``beta``.
+
+    Limits are the axis's speed [m/s], acceleration [m/s²] and jerk [m/s³];
+    the override scales them as v·β, a·β², j·β³, so the move is the β = 1 move
+    in slow motion, T = T_O/β (Meike (1), (36)).
+    """
+
+    L_m: float
+    v_max: float
+    a_max: float
+    j_max: float
+    beta: float = 1.0
+    kind: str = "ruckig"
+
+    def __post_init__(self) -> None:
+        from energy_sim.trajectory import AxisLimits, check_override, plan_ptp
+
+        if not (math.isfinite(self.L_m) and self.L_m > 0):
+            raise TrajectoryError(f"L_m = {self.L_m!r}: must be a number > 0")
+        limits = AxisLimits((self.v_max,), (self.a_max,), (self.j_max,))
+        check_override(self.beta, "beta")
+        object.__setattr__(self, "_move", plan_ptp([0.0], [self.L_m], limits, self.beta, "axis"))
+
+    @property
+    def T_s(self) -> float:
+        """Move time [s]."""
+        return self._move.duration_s  # type: ignore[attr-defined]
+
+    def sample(self, dt_s: float) -> ProfileSamples:
+        """Uniform grid from 0 to T with step <= ``dt_s`` (continuous acceleration)."""
+        T = self.T_s
+        if not (math.isfinite(dt_s) and 0 < dt_s <= T):
+            raise TrajectoryError(f"dt_s = {dt_s!r}: must be > 0 and <= T = {T!r} s")
+        t = np.linspace(0.0, T, max(1, math.ceil(T / dt_s - 1e-9)) + 1)
+        q, qd, qdd = self._move.evaluate(t)  # type: ignore[attr-defined]
+        return ProfileSamples(t, q[:, 0], qd[:, 0], qdd[:, 0])

@@ -32,7 +32,7 @@ def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -
     progress = None if quiet else (lambda msg: print(f"  solving {msg} ...", file=sys.stderr))
     study = run_axis_study(
         axis, spec.profiles, spec.path_length_m, spec.dt_s, spec.test_T, spec.test_t1,
-        regenerative=spec.regenerative, progress=progress,
+        regenerative=spec.regenerative, progress=progress, ruckig_limits=spec.ruckig_limits,
     )  # fmt: skip
     report = format_table(study, spec.reference)
     with atomic_output_dir(out_dir) as tmp:

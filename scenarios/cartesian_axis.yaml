@@ -24,7 +24,7 @@ axis:
 
 path_length_m: 0.25                   # L, Sec. 4.1
 dt_s: 1.0e-3                          # sample step of the simulated profiles
-profiles: [trapezoidal, cycloidal]
+profiles: [trapezoidal, cycloidal, ruckig]  # ruckig: Test T only (no t1, no closed form)
 regenerative: true                    # signed e*i as in Carabin (4); false: (11)
 
 test_T:                               # T free, t1 = t3 = T/3 (Figs. 3a, 4a)

@@ -101,3 +101,46 @@ def test_positive_only_accounting_costs_more(repo_root):
     np.testing.assert_allclose(s.closed_J, d.closed_J)  # the closed form is signed (4)
     assert np.all(d.sim_J >= s.sim_J - 1e-9)
     assert d.sim_J[0] - s.sim_J[0] > d.sim_J[-1] - s.sim_J[-1] >= 0
+
+
+def test_ruckig_profile_is_limit_scaled(repo_root):
+    from energy_sim.cartesian_axis import AxisMotionLimits, AxisParams
+    from energy_sim.profiles import RuckigProfile
+
+    lim = AxisMotionLimits.from_drive(AxisParams())
+    # v from 3000 rpm through K_r; a from the torque left after Coulomb friction
+    assert lim.v_max_m_s == pytest.approx(3000 / 60 * 0.25 / 6, rel=1e-12)
+    assert lim.a_max_m_s2 == pytest.approx(3.91516, rel=1e-5)
+    ref = RuckigProfile(0.25, lim.v_max_m_s, lim.a_max_m_s2, lim.j_max_m_s3)
+    for beta in (0.9, 0.5, 0.2):
+        slow = RuckigProfile(0.25, lim.v_max_m_s, lim.a_max_m_s2, lim.j_max_m_s3, beta)
+        assert slow.T_s == pytest.approx(ref.T_s / beta, rel=1e-12)
+        s = slow.sample(1e-3)
+        assert s.q[-1] == pytest.approx(0.25, abs=1e-12) and abs(s.qd).max() <= beta * 2.0834
+
+
+def test_stiff_ruckig_move_approaches_the_trapezoid(axis):
+    """With a huge jerk limit the Ruckig move is Carabin's trapezoid (t1 = v/a)."""
+    from energy_sim.axis_closed_form import round_trip_energy
+    from energy_sim.axis_study import simulated_round_trip_J
+    from energy_sim.profiles import PtpProfile, RuckigProfile
+
+    v, a = 0.3, 1.2  # reaches cruise over 0.25 m: t1 = v/a = 0.25 s
+    stiff = RuckigProfile(0.25, v, a, 1e6)
+    trap = PtpProfile("trapezoidal", 0.25, 0.25 / v + v / a, v / a, v / a)
+    assert stiff.T_s == pytest.approx(trap.T_s, rel=1e-5)
+    sim = simulated_round_trip_J(axis, stiff, 1e-4)
+    assert sim == pytest.approx(round_trip_energy(trap, axis.params), rel=1e-3)
+
+
+def test_ruckig_in_the_study(axis):
+    cfg = TestTConfig(T_range_s=(0.4, 2.0), points=9)
+    st = run_axis_study(axis, ("ruckig",), 0.25, 2e-3, cfg, TestT1Config())
+    res = st.test_T["ruckig"]
+    assert res.closed is None and "ruckig" not in st.test_t1
+    assert st.ruckig_T_min_s == pytest.approx(0.5579, rel=1e-3)
+    assert np.isnan(res.curve.sim_J[0]) and not np.isnan(res.curve.sim_J[-1])  # 0.4 s < T_O
+    assert 1.3 < res.sim.x < 1.6 and res.sim.E_J == pytest.approx(141.0, rel=5e-3)
+    with pytest.raises(ParameterError, match=r"the ruckig move takes at least 0\.558 s"):
+        run_axis_study(axis, ("ruckig",), 0.25, 2e-3, TestTConfig(T_range_s=(0.2, 0.6), points=5),
+                       TestT1Config())  # fmt: skip

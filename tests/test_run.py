@@ -46,6 +46,9 @@ def test_results_json_schema_and_values(axis_run):
             assert entry["closed_form"]["E_J"] == pytest.approx(entry["E_J"], rel=1e-6)
             assert len(entry["curve"][key]) == len(entry["curve"]["E_J"]) > 10
     assert tT["trapezoidal"]["compare"]["reduction_pct"] == pytest.approx(27.5, abs=0.1)
+    # the Ruckig jerk-limited profile: simulated only, Test T only
+    assert tT["ruckig"]["closed_form"] is None and "ruckig" not in t1
+    assert tT["ruckig"]["T_s"] >= res["ruckig_T_O_s"] > 0
 
 
 def test_report_is_table_2(axis_run, capsys):

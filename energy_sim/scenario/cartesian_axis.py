@@ -8,11 +8,12 @@ from typing import Literal
 from pydantic import Field, field_validator
 
 from energy_sim.axis_study import TestT1Config, TestTConfig
-from energy_sim.cartesian_axis import AxisParams
+from energy_sim.cartesian_axis import AxisMotionLimits, AxisParams
 from energy_sim.scenario.base import StrictModel
 
 DEFAULT_MODEL = ("cartesian_axis", "scene.xml")
 ProfileName = Literal["trapezoidal", "cycloidal"]
+KindName = Literal["trapezoidal", "cycloidal", "ruckig"]
 
 
 class TestTReference(StrictModel):
@@ -48,7 +49,9 @@ class CartesianAxisScenario(StrictModel):
     axis: AxisParams = AxisParams()
     path_length_m: float = 0.25  # L, Carabin Sec. 4.1
     dt_s: float = 1e-3  # sample step of the simulated profiles
-    profiles: tuple[ProfileName, ...] = ("trapezoidal", "cycloidal")
+    profiles: tuple[KindName, ...] = ("trapezoidal", "cycloidal")
+    # Limits of the ruckig profile; None: derived from the drive (AxisMotionLimits.from_drive)
+    ruckig_limits: AxisMotionLimits | None = None
     regenerative: bool = True  # False: positive-only accounting, Carabin (11)
     test_T: TestTConfig = TestTConfig()
     test_t1: TestT1Config = TestT1Config()
