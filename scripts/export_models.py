@@ -1,0 +1,57 @@
+"""Export the composed welding cell and each of its robots as MJCF for the MuJoCo viewer.
+
+Usage: ``python scripts/export_models.py [OUT_DIR]`` (default ``runs/export/``).
+Writes ``cell.xml`` (four robots, car body, skid) and ``<name>.xml`` per robot
+(the robot alone at the origin with its payload and balancer, on a floor).
+Open one with ``python -m mujoco.viewer --mjcf=runs/export/cell.xml``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from energy_sim.cell_model import DEFAULT_CELL, compose_cell
+from energy_sim.exceptions import EnergySimError
+from energy_sim.robot import compile_mjcf, load_kr210
+
+
+def export(out_dir: Path) -> list[Path]:
+    """Write the cell and one file per robot into ``out_dir``; return the paths."""
+    files: dict[str, str] = {}
+    cell = compose_cell(DEFAULT_CELL)
+    compile_mjcf(cell)  # fail before writing anything
+    files["cell.xml"] = cell.to_xml_string()
+    for p in DEFAULT_CELL:
+        robot = load_kr210(p.payload, p.balancer, name=p.name)
+        robot.worldbody.add("light", pos=(0, 0, 5), dir=(0, 0, -1), directional=True)
+        robot.worldbody.add("geom", name="floor", type="plane", size=(0, 0, 0.05),
+                            rgba=(0.4, 0.4, 0.42, 1))  # fmt: skip
+        compile_mjcf(robot)
+        files[f"{p.name}.xml"] = robot.to_xml_string()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in files.items():
+        path = out_dir / name
+        path.write_text(text, encoding="utf-8")
+        written.append(path)
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out_dir", nargs="?", default="runs/export", type=Path,
+                        help="output folder (default: runs/export)")  # fmt: skip
+    args = parser.parse_args(argv)
+    try:
+        for path in export(args.out_dir):
+            print(path)
+    except (EnergySimError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
