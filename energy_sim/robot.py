@@ -32,6 +32,7 @@ import numpy as np
 from energy_sim.exceptions import ModelError, ParameterError, check_non_negative, check_positive
 from energy_sim.paths import mjcf_path
 from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
+from energy_sim.trajectory import AxisLimits
 
 if TYPE_CHECKING:
     from dm_control import mjcf
@@ -81,20 +82,12 @@ BALANCER_PIVOT_DIR = (-0.80 / math.hypot(0.80, 0.067), -0.067 / math.hypot(0.80,
 BALANCER_PLANE_Y_M = 0.30
 
 
-class AxisLimits(NamedTuple):
-    """Per-axis motion limits A1..A6 for the trajectory generator. Shapes (6,)."""
-
-    v_max_rad_s: tuple[float, ...]
-    a_max_rad_s2: tuple[float, ...]
-    j_max_rad_s3: tuple[float, ...]
-
-
 #: v_max from §1b (DS via URDF, see KR210_V_MAX_DEG_S); a_max and j_max are
 #: kr210_reference.md §8 **GUESS** values (no public source).
 KR210_LIMITS = AxisLimits(
-    v_max_rad_s=tuple(math.radians(v) for v in KR210_V_MAX_DEG_S),
-    a_max_rad_s2=(3.0, 3.0, 3.5, 6.0, 6.0, 8.0),
-    j_max_rad_s3=(20.0, 20.0, 25.0, 60.0, 60.0, 80.0),
+    v_max=tuple(math.radians(v) for v in KR210_V_MAX_DEG_S),  # [rad/s]
+    a_max=(3.0, 3.0, 3.5, 6.0, 6.0, 8.0),  # [rad/s²]
+    j_max=(20.0, 20.0, 25.0, 60.0, 60.0, 80.0),  # [rad/s³]
 )
 
 

@@ -284,7 +284,7 @@ def test_joint_ranges_axes_and_speed_limits_are_the_data_file_values(xml_model):
     expected_axes = [(0, 0, -1), (0, 1, 0), (0, 1, 0), (-1, 0, 0), (0, 1, 0), (-1, 0, 0)]
     assert_close(xml_model.jnt_axis, expected_axes, rtol=0, what="axes (§1a)")
     v_max = xml_model.numeric("v_max").data
-    assert_close(v_max, KR210_LIMITS.v_max_rad_s, rtol=1e-9, what="custom numeric v_max")
+    assert_close(v_max, KR210_LIMITS.v_max, rtol=1e-9, what="custom numeric v_max")
 
 
 def test_static_gravity_torques_fit_the_drives_only_with_the_balancer(derive):

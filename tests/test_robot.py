@@ -155,10 +155,10 @@ def test_payload_defaults_are_the_documented_box_estimate():
 
 def test_axis_limits_are_the_data_file_values():
     # kr210_reference.md §1b (KR 210 R2700 extra, DS via URDF) and §8 (a, jerk: GUESS)
-    assert_close(np.degrees(KR210_LIMITS.v_max_rad_s), [123, 115, 112, 179, 172, 219],
+    assert_close(np.degrees(KR210_LIMITS.v_max), [123, 115, 112, 179, 172, 219],
                  rtol=1e-12, what="v_max")  # fmt: skip
-    assert KR210_LIMITS.a_max_rad_s2 == (3.0, 3.0, 3.5, 6.0, 6.0, 8.0)
-    assert KR210_LIMITS.j_max_rad_s3 == (20.0, 20.0, 25.0, 60.0, 60.0, 80.0)
+    assert KR210_LIMITS.a_max == (3.0, 3.0, 3.5, 6.0, 6.0, 8.0)
+    assert KR210_LIMITS.j_max == (20.0, 20.0, 25.0, 60.0, 60.0, 80.0)
     assert KR210_RANGE_DEG == ((-185, 185), (-140, -5), (-120, 168), (-350, 350),
                                (-125, 125), (-350, 350))  # fmt: skip
 
@@ -173,10 +173,10 @@ def test_axis_limits_match_the_shared_data_file_text():
 
     speeds = row("| KR 210 R2700 extra | ±185")[7]
     assert [float(v) for v in speeds.split(",")] == list(
-        np.round(np.degrees(KR210_LIMITS.v_max_rad_s), 9)
+        np.round(np.degrees(KR210_LIMITS.v_max), 9)
     )
-    assert [float(v) for v in row("| a_max |")[1:7]] == list(KR210_LIMITS.a_max_rad_s2)
-    assert [float(v) for v in row("| jerk_max |")[1:7]] == list(KR210_LIMITS.j_max_rad_s3)
+    assert [float(v) for v in row("| a_max |")[1:7]] == list(KR210_LIMITS.a_max)
+    assert [float(v) for v in row("| jerk_max |")[1:7]] == list(KR210_LIMITS.j_max)
     ranges = row("| Range |")[1:7]
     for cell, (lo, hi) in zip(ranges, KR210_RANGE_DEG, strict=True):
         nums = [float(v) for v in re.findall(r"[-+]?\d+", cell.replace("±", ""))]
