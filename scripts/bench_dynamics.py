@@ -28,9 +28,9 @@ from energy_sim.robot import (
     KR210_HOME_RAD,
     KR210_LIMITS,
     KR210_RANGE_RAD,
+    compile_mjcf,
     load_kr210,
 )
-from energy_sim.robot import compile_mjcf
 from energy_sim.trajectory import AxisLimits
 
 
