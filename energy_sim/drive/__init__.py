@@ -1,0 +1,71 @@
+"""Electrical drive chain of a robot, Meike et al. 2014 (12)-(35).
+
+Motor torque and speed per axis → PMSM losses → inverters → shared DC bus
+(capacitor, brake chopper) → diode rectifier, plus brakes and cabinet → grid
+power P_ac, as a whole-trace call (:func:`simulate_drive`) or a streaming
+``step()`` (:class:`DriveChain`).
+"""
+
+from energy_sim.drive.brakes import BrakeSchedule, brake_schedule, moving_from_speed
+from energy_sim.drive.chain import (
+    AverageCurrents,
+    DriveChain,
+    DriveSample,
+    PowerTrace,
+    simulate_drive,
+)
+from energy_sim.drive.converters import InverterParams, RectifierParams, load_losses
+from energy_sim.drive.dc_bus import (
+    DcBus,
+    DcBusParams,
+    DcBusSample,
+    DcBusState,
+    DcBusTrace,
+    simulate_dc_bus,
+    voltage_bounds,
+)
+from energy_sim.drive.kr210 import KR210_INVERTERS, KR210_MOTORS
+from energy_sim.drive.ledger import EnergyLedger, energy_ledger
+from energy_sim.drive.motor import (
+    MotorConstants,
+    MotorParams,
+    MotorPower,
+    motor_constants,
+    motor_power,
+)
+from energy_sim.drive.params import DriveParams
+from energy_sim.drive.trace_io import read_trace_csv, trace_columns, write_trace_csv
+
+__all__ = (
+    "KR210_INVERTERS",
+    "KR210_MOTORS",
+    "AverageCurrents",
+    "BrakeSchedule",
+    "DcBus",
+    "DcBusParams",
+    "DcBusSample",
+    "DcBusState",
+    "DcBusTrace",
+    "DriveChain",
+    "DriveParams",
+    "DriveSample",
+    "EnergyLedger",
+    "InverterParams",
+    "MotorConstants",
+    "MotorParams",
+    "MotorPower",
+    "PowerTrace",
+    "RectifierParams",
+    "brake_schedule",
+    "energy_ledger",
+    "load_losses",
+    "motor_constants",
+    "motor_power",
+    "moving_from_speed",
+    "read_trace_csv",
+    "simulate_dc_bus",
+    "simulate_drive",
+    "trace_columns",
+    "voltage_bounds",
+    "write_trace_csv",
+)

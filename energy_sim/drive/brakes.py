@@ -1,0 +1,84 @@
+"""Brake state γ_br from the motion signal and the brake release delay T_b, Meike (35).
+
+Wording: Meike (like KUKA) says the brakes are "released" when they *engage*
+(close). γ_br = 1: brakes open, drives on, the motors hold the arm; γ_br = 0:
+brakes closed, drives off, only P_cab is drawn (Meike (34), DESIGN errata).
+
+Rule per sample: the brakes are open while any axis moves and for the delay
+T = max(T_b, T_min) after each motion end, then close; they open again when the
+next motion starts. T_min is the controller's lowest delay (Meike IV-B: t_d =
+0.1 s). With ``dynamic_release_at_end`` the standstill after the *last* motion
+of the trace (the wait in the home position, where the next standstill is
+known) uses T_min instead of T_b (Meike O3/O6). A leading standstill before the
+first motion has the brakes closed. One switching cycle = one closing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from energy_sim.exceptions import DriveError, ParameterError, check_non_negative, check_positive
+
+
+class BrakeSchedule(NamedTuple):
+    """Brake state per sample and its switching count."""
+
+    gamma_br: NDArray[np.int8]  #: (N,) 1 = brakes open (drives on), 0 = closed
+    n_closings: int  #: brake switching cycles (open → closed transitions)
+    n_openings: int  #: closed → open transitions (the state before the trace is closed)
+
+
+def _hold_samples(name: str, T_s: float, dt_s: float, N: int) -> int:
+    """Samples the brakes stay open after a motion end: ceil(T/Δt), inf → never close."""
+    if T_s != T_s or T_s < 0:  # NaN or negative
+        raise ParameterError(f"{name} = {T_s!r} s: must be >= 0 (inf = never close)")
+    if math.isinf(T_s):
+        return N + 1
+    return max(0, math.ceil(T_s / dt_s - 1e-9))  # tolerance: 0.1/0.001 = 100.00000000000001
+
+
+def brake_schedule(
+    moving: ArrayLike,
+    dt_s: float,
+    T_b_s: float,
+    *,
+    T_min_s: float = 0.1,
+    dynamic_release_at_end: bool = False,
+) -> BrakeSchedule:
+    """γ_br per sample from ``moving`` (N,) bool (any axis in motion).
+
+    ``dt_s`` [s] sample spacing; ``T_b_s`` [s] brake release delay T_b (``inf``
+    allowed: brakes always open once moved); ``T_min_s`` [s] controller minimum.
+    """
+    mv = np.asarray(moving, dtype=bool)
+    if mv.ndim != 1:
+        raise DriveError(f"moving: expected shape (N,), got {mv.shape}")
+    check_positive("dt_s", dt_s, "s")
+    check_non_negative("T_min_s", T_min_s, "s")
+    N = mv.shape[0]
+    _hold_samples("T_b_s", T_b_s, dt_s, N)  # validates T_b itself
+    n_hold = _hold_samples("T_b_s", max(T_b_s, T_min_s), dt_s, N)
+    idx = np.arange(N)
+    last = np.maximum.accumulate(np.where(mv, idx, -1))  # last moving sample so far
+    hold = np.full(N, n_hold)
+    if dynamic_release_at_end and mv.any():
+        hold[last[-1] + 1 :] = _hold_samples("T_min_s", T_min_s, dt_s, N)
+    gamma = (mv | ((last >= 0) & (idx - last <= hold))).astype(np.int8)  # Meike (35)
+    steps = np.diff(gamma, prepend=np.int8(0))
+    return BrakeSchedule(
+        gamma_br=gamma,
+        n_closings=int(np.count_nonzero(steps < 0)),
+        n_openings=int(np.count_nonzero(steps > 0)),
+    )
+
+
+def moving_from_speed(qd: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
+    """``moving`` (N,) from joint or motor speeds (N, n) [rad/s]: any |q̇| > ``tol``."""
+    qd = np.asarray(qd, dtype=float)
+    if qd.ndim != 2:
+        raise DriveError(f"qd: expected shape (N, n), got {qd.shape}")
+    return np.any(np.abs(qd) > tol, axis=1)

@@ -1,0 +1,96 @@
+"""Load-dependent losses of the power converters: inverters (22) and rectifier (33).
+
+Both follow one law, Meike (22): a share k of the rated load-dependent losses
+scales with the square of the current (IGBT/diode conduction and switching,
+balancer resistors, boards), the rest with the run-average current (the
+cooling fan, whose speed follows the thermal load). Constant (no-load) losses
+P_inv,const and P_rec,const are not modelled here: Meike counts them in P_cab.
+
+Average current: Meike defines I_avg = t_ah⁻¹·∫ I dt over the whole run. We
+average |I| (I_ph is signed, τ_m/k_t, but the fan follows the magnitude of the
+RMS phase current), so an axis that swings back and forth does not average to
+zero. How the streaming face obtains it is decided in :mod:`.chain`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from energy_sim.exceptions import ParameterError, check_non_negative, check_positive
+from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
+
+
+def _check_share(name: str, value: float) -> None:
+    check_non_negative(name, value)
+    if value > 1:
+        raise ParameterError(f"{name} = {value!r}: must be in [0, 1]")
+
+
+@dataclasses.dataclass(frozen=True)
+class InverterParams:
+    """Rated load-dependent losses of one axis inverter (servo drive), Meike (22).
+
+    Attributes:
+        P_loss_N_W: load-dependent losses P_inv,loss,N at rated current [W].
+        I_N_A: rated inverter phase current I_inv,N [A].
+        k_igbt: share of P_inv,loss,N that scales with I_ph² (rest: fan), in [0, 1].
+    """
+
+    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+
+    P_loss_N_W: float
+    I_N_A: float
+    k_igbt: float = 0.8  # GUESS: no source; 80 % current-squared, 20 % fan
+
+    def __post_init__(self) -> None:
+        check_non_negative("P_loss_N_W", self.P_loss_N_W, "W")
+        check_positive("I_N_A", self.I_N_A, "A")
+        _check_share("k_igbt", self.k_igbt)
+
+
+@dataclasses.dataclass(frozen=True)
+class RectifierParams:
+    """Rated load-dependent losses of the diode rectifier, Meike (33) with the law of (22).
+
+    Defaults: KR C2 heavy-duty connected load 13.5 kVA (kr210_reference.md §5,
+    SEC) over U_dc,d = 540.2 V gives I_rec,N ≈ 25 A (DER); rectifier efficiency
+    0.98 (§8, GUESS) gives P_rec,loss,N = (1/0.98 − 1)·540.2 V·25 A ≈ 276 W (DER).
+
+    Attributes:
+        P_loss_N_W: load-dependent losses P_rec,loss,N at rated DC current [W].
+        I_N_A: rated DC output current I_rec,N [A].
+        k_rec: share of P_rec,loss,N that scales with I_dc², in [0, 1].
+    """
+
+    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+
+    P_loss_N_W: float = 275.6  # DER: (1/0.98 − 1)·540.2 V·25 A, see above
+    I_N_A: float = 25.0  # DER: 13.5 kVA / 540 V (§5 SEC)
+    k_rec: float = 0.8  # GUESS: same split as the inverters
+
+    def __post_init__(self) -> None:
+        check_non_negative("P_loss_N_W", self.P_loss_N_W, "W")
+        check_positive("I_N_A", self.I_N_A, "A")
+        _check_share("k_rec", self.k_rec)
+
+
+def load_losses(
+    P_loss_N: ArrayLike, I_N: ArrayLike, k: ArrayLike, I: ArrayLike, I_avg: ArrayLike
+) -> NDArray[np.float64]:
+    """Meike (22): P_loss = P_loss,N·(k·I²/I_N² + (1 − k)·|I_avg|/I_N) [W].
+
+    All arguments broadcast: per-axis constants (n,), current I [A] (..., n),
+    average current I_avg [A] (n,) or (..., n).
+    """
+    I = np.asarray(I, dtype=float)
+    P_loss_N = np.asarray(P_loss_N, dtype=float)
+    I_N = np.asarray(I_N, dtype=float)
+    k = np.asarray(k, dtype=float)
+    out = I * I
+    out *= P_loss_N * k / (I_N * I_N)  # Meike (22), current-squared part
+    out += P_loss_N * (1.0 - k) * np.abs(I_avg) / I_N  # Meike (22), average-current part
+    return out
