@@ -61,3 +61,36 @@ def test_bad_inputs_rejected() -> None:
         brake_schedule(MOVING, 0.0, T_b_s=1.0)
     with pytest.raises(DriveError, match="expected shape"):
         brake_schedule(np.zeros((3, 2)), DT, T_b_s=1.0)
+
+
+def test_per_sample_steps_give_the_uniform_schedule():
+    """The time-based rule for per-sample steps equals the uniform rule on a uniform grid."""
+    import numpy as np
+
+    from energy_sim.drive.brakes import brake_schedule
+
+    rng = np.random.default_rng(4)
+    moving = np.zeros(3000, dtype=bool)
+    for start in rng.integers(0, 2800, 12):
+        moving[start : start + rng.integers(5, 200)] = True
+    for T_b in (0.0, 0.1, 0.25, 1.0, float("inf")):
+        for dyn in (False, True):
+            a = brake_schedule(moving, 1e-3, T_b, dynamic_release_at_end=dyn)
+            b = brake_schedule(moving, np.full(3000, 1e-3), T_b, dynamic_release_at_end=dyn)
+            assert np.array_equal(a.gamma_br, b.gamma_br), (T_b, dyn)
+            assert (a.n_closings, a.n_openings) == (b.n_closings, b.n_openings)
+
+
+def test_per_sample_steps_hold_for_T_b_in_time():
+    import numpy as np
+
+    from energy_sim.drive.brakes import brake_schedule
+
+    # 1 s of motion in 10 ms steps, then 5 s of standstill in 1 ms steps
+    steps = np.concatenate([np.full(100, 0.01), np.full(5000, 0.001)])
+    moving = np.concatenate([np.ones(100, bool), np.zeros(5000, bool)])
+    sch = brake_schedule(moving, steps, 2.0)
+    start = np.concatenate(([0.0], np.cumsum(steps[:-1])))
+    closed = start[sch.gamma_br == 0]
+    assert closed.min() == pytest.approx(3.0, abs=1e-9)  # motion end 1 s + T_b 2 s
+    assert sch.n_closings == 1

@@ -38,8 +38,10 @@ def motor_inverter(axis: int, tau: float, omega: float) -> float:
     """P_mel + P_inv,loss of one axis by hand, Meike (16)-(22), with I_avg = |I_ph|."""
     m, inv = P.motors[axis], P.inverters[axis]
     I = tau / m.k_t_Nm_A
-    S = tau * omega + 3 * I**2 * m.resistance_ohm(100.0) + abs(omega) / m.omega_N_rad_s * (
-        m.P_Fe_N_W
+    S = (
+        tau * omega
+        + 3 * I**2 * m.resistance_ohm(100.0)
+        + abs(omega) / m.omega_N_rad_s * (m.P_Fe_N_W)
     )
     P_mel = S / (1 - 0.005) if S >= 0 else S / (1 + 0.005)
     loss = inv.P_loss_N_W * (0.8 * I**2 / inv.I_N_A**2 + 0.2 * abs(I) / inv.I_N_A)
@@ -189,9 +191,11 @@ def test_time_step_convergence() -> None:
     (L1, n1, drain1), (L2, _, _) = results
     assert L1.E_ac_J == pytest.approx(L2.E_ac_J, rel=5e-3)  # acceptance: within 0.5 %
     assert L1.E_mech_net_J == pytest.approx(L2.E_mech_net_J, rel=5e-3)
-    # The Δt error sits in the chopper: each episode overshoots U_off by at most one
-    # step's drain P_D·Δt (31)-(32); everything else agrees to 0.1 %.
-    assert 0 < L1.E_D_J - L2.E_D_J <= n1 * drain1
+    # The chopper switches off at U_off within a step, so its energy no longer
+    # carries a whole step's drain P_D·Δt per episode (up to n1·drain1 before);
+    # what is left of the Δt dependence is small, everything else agrees to 0.1 %.
+    assert n1 > 10
+    assert abs(L1.E_D_J - L2.E_D_J) < min(0.03 * L2.E_D_J, 0.5 * n1 * drain1)
     dE, dD = L1.E_ac_J - L2.E_ac_J, L1.E_D_J - L2.E_D_J
     assert abs(dE - dD) < 1e-3 * L2.E_ac_J
 
@@ -226,3 +230,25 @@ def test_bad_inputs_rejected() -> None:
         DriveChain(P, DT, avg="run")  # type: ignore[arg-type]
     with pytest.raises(DriveError, match=r"expected shape \(6,\)"):
         DriveChain(P, DT).step(np.zeros(5), np.zeros(5))
+
+
+def test_per_sample_steps() -> None:
+    """Non-uniform steps (a slowed move at dt/β): ledger closes, energy as on a fine grid."""
+    load, _ = _cycle(DT, seconds=10.0)
+    N = len(load.moving)
+    # the same cycle with every second sample dropped in the first half (steps of 2 ms)
+    keep = np.concatenate([np.arange(0, N // 2, 2), np.arange(N // 2, N)])
+    steps = np.diff(np.concatenate([keep, [N]])) * DT
+    coarse = simulate_drive(P, steps, load.tau_m[keep], load.omega_m[keep])
+    fine = simulate_drive(P, DT, load.tau_m, load.omega_m)
+    check_physics(coarse)
+    assert coarse.t[-1] == pytest.approx(fine.t[keep[-1]], abs=1e-12)
+    L, Lf = energy_ledger(coarse), energy_ledger(fine)
+    assert L.relative_residual < 1e-9
+    assert L.E_cab_J == pytest.approx(Lf.E_cab_J, rel=1e-12)  # Σ P_cab·Δt = P_cab·T
+    assert L.E_ac_J == pytest.approx(Lf.E_ac_J, rel=5e-3)
+    # one step given as an array is the uniform path, bit for bit
+    same = simulate_drive(P, np.full(N, DT), load.tau_m, load.omega_m)
+    assert np.array_equal(same.P_ac, fine.P_ac) and same.dt == fine.dt
+    with pytest.raises(DriveError, match=r"dt_s\[3\] = 0.0 s: every step must be > 0"):
+        simulate_drive(P, np.where(np.arange(N) == 3, 0.0, DT), load.tau_m, load.omega_m)

@@ -27,8 +27,10 @@ def reference_bus(bus: DcBusParams, dt: float, P_inv: np.ndarray) -> dict[str, n
     W, U, g = 0.5 * C * bus.U_dc0_V**2, bus.U_dc0_V, 0
     out: dict[str, list[float]] = {k: [] for k in ("U_C", "U_dc", "P_dc", "P_C", "P_D", "g")}
     for P in P_inv:
-        g = 1 if U >= bus.U_on_V else (0 if U <= bus.U_off_V else g)  # (31)
+        W_off = 0.5 * C * bus.U_off_V**2
+        g = 1 if U >= bus.U_on_V else (0 if W <= W_off + 1e-9 else g)  # (31)
         P_D = g * bus.d_chopper * U * U / bus.R_D_ohm  # (32)
+        P_D = min(P_D, max(W - P * dt - W_off, 0.0) / dt)  # switches off at U_off in-step
         W_new = W - (P + P_D) * dt  # (29) with P_dc = 0
         P_dc = 0.0
         if W_new < Wd:  # split step: the rectifier carries the rest
@@ -104,18 +106,22 @@ def test_braking_charges_capacitor_trips_chopper_at_U_on_and_releases_at_U_off()
     assert W[15] == pytest.approx(720.0, rel=1e-12) and tr.U_C[15] >= BUS.U_on_V
     expected_g = np.zeros(30, dtype=int)
     expected_g[16:19] = 1  # on after U_15 >= U_on, off after U_18 <= U_off
-    expected_g[23:] = tr.gamma_D[23:]  # second cycle checked by the rule test below
-    assert np.array_equal(tr.gamma_D[:23], expected_g[:23])
+    # from W_18 = 648 J the bus recharges 20 J per step: W_21 = 708 J >= W_on, on at 22
+    expected_g[22:] = tr.gamma_D[22:]  # second cycle checked by the rule test below
+    assert np.array_equal(tr.gamma_D[:22], expected_g[:22]) and tr.gamma_D[22] == 1
     # (32) by hand: P_D = d·U²/R_D = 2·W/(C·R_D) with the previous W.
     P_D16 = 2 * 720.0 / (2.5e-3 * 12)  # 48 kW
     W16 = 720.0 + (20e3 - P_D16) * DT  # 692 J, U = 744 V: still on (hysteresis)
     P_D17 = 2 * W16 / 0.03
     W17 = W16 + (20e3 - P_D17) * DT  # 665.87 J, U = 729.9 V > U_off
-    P_D18 = 2 * W17 / 0.03
-    W18 = W17 + (20e3 - P_D18) * DT  # 641.48 J, U = 716.3 V <= U_off
+    # full drain 2·W17/0.03 = 44.4 kW would end at 641.48 J (716.3 V), below U_off:
+    # the chopper switches off at U_off within the step, so it drains to W_off = 648 J
+    assert W17 + (20e3 - 2 * W17 / 0.03) * DT < 648.0
+    P_D18 = (W17 + 20e3 * DT - 648.0) / DT  # 37.9 kW on average over the step
+    W18 = 648.0  # U = 720 V = U_off
     np.testing.assert_allclose(tr.P_D[16:19], [P_D16, P_D17, P_D18], rtol=1e-12)
     np.testing.assert_allclose(W[16:19], [W16, W17, W18], rtol=1e-12)
-    assert tr.U_C[17] > BUS.U_off_V >= tr.U_C[18]
+    assert tr.U_C[17] > BUS.U_off_V and tr.U_C[18] == pytest.approx(BUS.U_off_V, rel=1e-12)
     assert tr.P_D[19] == 0.0 and W[19] == pytest.approx(W18 + 20.0, rel=1e-12)
     assert np.all(tr.P_dc == 0.0)  # no grid energy while regenerating
 
@@ -124,7 +130,9 @@ def test_hysteresis_rule_holds_on_every_step() -> None:
     tr = simulate_dc_bus(BUS, DT, random_load(20_000, 3))
     U_prev = np.concatenate(([BUS.U_dc0_V], tr.U_C[:-1]))
     g_prev = np.concatenate(([0], tr.gamma_D[:-1]))
-    rule = np.where(U_prev >= BUS.U_on_V, 1, np.where(U_prev <= BUS.U_off_V, 0, g_prev))
+    W_prev = 0.5 * BUS.C_dc_F * U_prev**2
+    W_off = 0.5 * BUS.C_dc_F * BUS.U_off_V**2
+    rule = np.where(U_prev >= BUS.U_on_V, 1, np.where(W_prev <= W_off + 1e-9, 0, g_prev))
     assert tr.gamma_D.sum() > 50  # the chopper works in this load
     assert np.array_equal(tr.gamma_D, rule)
 

@@ -43,7 +43,7 @@ def _hold_samples(name: str, T_s: float, dt_s: float, N: int) -> int:
 
 def brake_schedule(
     moving: ArrayLike,
-    dt_s: float,
+    dt_s: float | ArrayLike,
     T_b_s: float,
     *,
     T_min_s: float = 0.1,
@@ -51,12 +51,19 @@ def brake_schedule(
 ) -> BrakeSchedule:
     """γ_br per sample from ``moving`` (N,) bool (any axis in motion).
 
-    ``dt_s`` [s] sample spacing; ``T_b_s`` [s] brake release delay T_b (``inf``
-    allowed: brakes always open once moved); ``T_min_s`` [s] controller minimum.
+    ``dt_s`` [s] sample spacing, one value or one per sample (N,) as in
+    :func:`~energy_sim.drive.chain.simulate_drive`; ``T_b_s`` [s] brake release
+    delay T_b (``inf`` allowed: brakes always open once moved); ``T_min_s`` [s]
+    controller minimum. With per-sample steps a standstill sample keeps the
+    brakes open while its start lies less than T after the motion end (the
+    uniform rule, ceil(T/Δt) samples, is the same rule on a uniform grid).
     """
     mv = np.asarray(moving, dtype=bool)
     if mv.ndim != 1:
         raise DriveError(f"moving: expected shape (N,), got {mv.shape}")
+    if np.ndim(dt_s) == 1:
+        return _brake_schedule_steps(mv, np.asarray(dt_s, dtype=float), T_b_s, T_min_s,
+                                     dynamic_release_at_end)  # fmt: skip
     check_positive("dt_s", dt_s, "s")
     check_non_negative("T_min_s", T_min_s, "s")
     N = mv.shape[0]
@@ -73,6 +80,31 @@ def brake_schedule(
         gamma_br=gamma,
         n_closings=int(np.count_nonzero(steps < 0)),
         n_openings=int(np.count_nonzero(steps > 0)),
+    )
+
+
+def _brake_schedule_steps(
+    mv: NDArray[np.bool_], steps: NDArray[np.float64], T_b_s: float, T_min_s: float, dynamic: bool
+) -> BrakeSchedule:
+    N = mv.shape[0]
+    if steps.shape != (N,) or not (np.all(np.isfinite(steps)) and np.all(steps > 0)):
+        raise DriveError(f"dt_s: expected {N} steps > 0, got shape {steps.shape}")
+    check_non_negative("T_min_s", T_min_s, "s")
+    if T_b_s != T_b_s or T_b_s < 0:
+        raise ParameterError(f"T_b_s = {T_b_s!r} s: must be >= 0 (inf = never close)")
+    start = np.concatenate(([0.0], np.cumsum(steps[:-1])))
+    idx = np.arange(N)
+    last = np.maximum.accumulate(np.where(mv, idx, -1))  # last moving sample so far
+    t_end = np.where(last >= 0, start[np.minimum(last + 1, N - 1)], np.inf)  # motion end
+    hold = np.full(N, max(T_b_s, T_min_s))
+    if dynamic and mv.any():
+        hold[last[-1] + 1 :] = T_min_s
+    # tolerance as in the uniform rule: 0.1 s after an end at 1 ms steps is 100 samples
+    open_ = (last >= 0) & (start - t_end < hold - 1e-9 * steps)
+    gamma = (mv | open_).astype(np.int8)  # Meike (35)
+    changes = np.diff(gamma, prepend=np.int8(0))
+    return BrakeSchedule(
+        gamma, int(np.count_nonzero(changes < 0)), int(np.count_nonzero(changes > 0))
     )
 
 

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from energy_sim.drive.converters import load_losses
-from energy_sim.drive.dc_bus import DcBus, DcBusState, simulate_dc_bus
+from energy_sim.drive.dc_bus import DcBus, DcBusState, simulate_dc_bus, step_array
 from energy_sim.drive.motor import MotorConstants, MotorPower, motor_constants, motor_power
 from energy_sim.drive.params import DriveParams
 from energy_sim.exceptions import DriveError
@@ -52,7 +52,7 @@ class PowerTrace:
     """
 
     t: Array  #: sample times [s]
-    dt: float  #: step Δt [s]
+    dt: float | Array  #: step Δt [s]: one value, or (N,) for per-sample steps
     P_ac: Array  #: grid power, >= 0 [W], Meike (34)
     P_rec: Array  #: rectifier input P_dc + P_rec,loss [W], Meike (33)
     P_rec_loss: Array  #: rectifier load-dependent losses [W], (33) with (22)
@@ -180,7 +180,7 @@ def _check_loads(tau_m: ArrayLike, omega_m: ArrayLike, n: int) -> tuple[Array, A
 
 def simulate_drive(
     params: DriveParams,
-    dt_s: float,
+    dt_s: float | ArrayLike,
     tau_m_Nm: ArrayLike,
     omega_m_rad_s: ArrayLike,
     gamma_br: ArrayLike | None = None,
@@ -193,7 +193,8 @@ def simulate_drive(
 
     Args:
         params: the robot's :class:`DriveParams`.
-        dt_s: uniform step Δt [s].
+        dt_s: the step Δt [s]: one value, or one per sample (N,) — sample j then
+            stands for [t_j, t_j + dt_s[j]) (rectangle rule, as the recursion).
         tau_m_Nm: motor shaft torques τ_m (N, n) [N·m], Meike (5a).
         omega_m_rad_s: motor speeds ω_m (N, n) [rad/s], Meike (5b).
         gamma_br: brake state (N,) 0/1 (see :func:`brake_schedule`); default all open.
@@ -213,33 +214,42 @@ def simulate_drive(
         g = g.astype(np.int8)
     on: Array | bool = True if g.all() else g.astype(bool)  # (N,) broadcasts over (n, N)
 
+    steps = step_array(dt_s, N)
+    uniform = steps.ndim == 0
     # Axis-major (n, N) storage: per-axis constants broadcast as contiguous rows.
     mp = _motors(c.col, np.ascontiguousarray(tau.T), np.ascontiguousarray(omega.T), on)
-    count = np.arange(1, N + 1, dtype=float)
+    # averages over time: plain sample means on a uniform grid, else Δt-weighted
+    weight = np.ones(N) if uniform else steps
+    count = np.cumsum(weight)
     if isinstance(avg, AverageCurrents):
         I_avg = np.asarray(avg.I_ph_A, dtype=float)
         I_avg = I_avg[:, None] if I_avg.shape == (c.n,) else I_avg.T
         if I_avg.shape not in ((c.n, 1), (c.n, N)):
             raise DriveError(f"avg.I_ph_A: expected shape ({c.n},) or ({N}, {c.n})")
-    elif avg == "run":
+    elif avg == "run" and uniform:
         I_avg = np.mean(np.abs(mp.I_ph), axis=1)[:, None]
+    elif avg == "run":
+        I_avg = (np.abs(mp.I_ph) @ weight / count[-1])[:, None]
     elif avg == "running":
-        I_avg = np.cumsum(np.abs(mp.I_ph), axis=1) / count
+        I_avg = np.cumsum(np.abs(mp.I_ph) * weight, axis=1) / count
     else:
         raise DriveError(f"avg = {avg!r}: must be 'run', 'running' or AverageCurrents")
     P_inv_loss = _inverters(c.col, mp, I_avg, on)
     P_inv = _sum_axes(mp.P_mel + P_inv_loss)  # Meike (23)
 
-    bus = simulate_dc_bus(params.bus, dt_s, P_inv, enabled=g.astype(bool), state=bus_state)
+    bus = simulate_dc_bus(params.bus, steps, P_inv, enabled=g.astype(bool), state=bus_state)
     if isinstance(avg, AverageCurrents):
         I_dc_avg = np.asarray(avg.I_dc_A, dtype=float)
-    elif avg == "run":
+    elif avg == "run" and uniform:
         I_dc_avg = float(np.mean(bus.I_dc))
+    elif avg == "run":
+        I_dc_avg = float(bus.I_dc @ weight / count[-1])
     else:
-        I_dc_avg = np.cumsum(bus.I_dc) / count
+        I_dc_avg = np.cumsum(bus.I_dc * weight) / count
     P_rec_loss, P_rec, P_br, P_ac = _grid(c, bus.P_dc, bus.I_dc, I_dc_avg, on)
     return PowerTrace(
-        t=t0_s + dt_s * np.arange(N), dt=float(dt_s), P_ac=P_ac, P_rec=P_rec,
+        t=t0_s + (float(steps) * np.arange(N) if uniform else _start_times(steps)),
+        dt=float(steps) if uniform else steps, P_ac=P_ac, P_rec=P_rec,
         P_rec_loss=P_rec_loss, P_dc=bus.P_dc, P_C=bus.P_C, P_D=bus.P_D, P_inv=P_inv,
         P_br=np.broadcast_to(P_br, (N,)).copy(), P_cab=np.full(N, c.P_cab), U_dc=bus.U_dc,
         U_C=bus.U_C, W_C=bus.W_C, I_dc=bus.I_dc, gamma_br=g, gamma_D=bus.gamma_D,
@@ -248,6 +258,11 @@ def simulate_drive(
         avg=AverageCurrents(I_avg[:, 0] if I_avg.shape[1] == 1 else I_avg.T, I_dc_avg),
         bus_final=bus.final,
     )  # fmt: skip
+
+
+def _start_times(steps: Array) -> Array:
+    """Start instant of each sample for per-sample steps, from 0 [s]."""
+    return np.concatenate(([0.0], np.cumsum(steps[:-1])))
 
 
 class DriveChain:
@@ -324,9 +339,7 @@ class DriveChain:
         col = {f: np.array([getattr(s, f) for s in samples]) for f in DriveSample._fields}
         N = len(samples)
         running = not isinstance(self._avg, AverageCurrents)
-        avg = (
-            AverageCurrents(col["I_ph_avg"], col["I_dc_avg"]) if running else self._avg
-        )
+        avg = AverageCurrents(col["I_ph_avg"], col["I_dc_avg"]) if running else self._avg
         return PowerTrace(
             t=t0_s + self.dt * np.arange(N), dt=self.dt,
             gamma_br=col["gamma_br"].astype(np.int8), gamma_D=col["gamma_D"].astype(np.int8),

@@ -118,6 +118,11 @@ class DcBusTrace(NamedTuple):
     final: DcBusState  #: state after the last sample (to continue a run)
 
 
+#: energy tolerance [J] of the U_off comparison: a chopper step that ends exactly at
+#: U_off (see :func:`_advance`) must read as "off" despite rounding.
+_E_TOL_J = 1e-9
+
+
 class _Consts:
     """Step constants shared by both faces (same floating-point operations)."""
 
@@ -140,30 +145,45 @@ def initial_state(bus: DcBusParams) -> DcBusState:
 
 
 def _advance(
-    k: _Consts, S: float, m: float, gD: int, P: float, enabled: bool
+    k: _Consts, S: float, m: float, gD: int, P: float, enabled: bool, dt: float | None = None
 ) -> tuple[float, float, int, float]:
-    """One step of the recursion on Python floats; returns (S, m, γ_D, P_D)."""
+    """One step of Δt = ``dt`` (default the bus's step) on Python floats.
+
+    Returns (S, m, γ_D, P_D).
+    """
+    dt = k.dt if dt is None else dt
     if enabled and (gD or S - m >= k.E_on):
         E = S - m
-        gD = 1 if E >= k.E_on else (0 if E <= k.E_off else gD)  # Meike (31)
+        gD = 1 if E >= k.E_on else (0 if E <= k.E_off + _E_TOL_J else gD)  # Meike (31)
     else:
         gD = 0
     if gD:
         P_D = k.kD * (k.W_d + (S - m))  # Meike (32), U² = 2·W_C/C
-        S = S + -((P + P_D) * k.dt)  # Meike (29), P_dc split off by the minimum
+        # The chopper switches at U_off within the step (its hysteresis acts on a
+        # microsecond scale): it drains at most down to E_off, so one step's
+        # drain does not depend on Δt (a 12.5 ms step at β = 0.08 would
+        # otherwise drain ~10x the whole U_off..U_on band).
+        P_D = min(P_D, max((S - m) - P * dt - k.E_off, 0.0) / dt)
+        S = S + -((P + P_D) * dt)  # Meike (29), P_dc split off by the minimum
     else:
         P_D = 0.0
-        S = S + -(P * k.dt)
+        S = S + -(P * dt)
     return S, min(m, S), gD, P_D
 
 
-def _outputs(k: _Consts, S: Any, m: Any, m_prev: Any, E_prev: Any) -> tuple[Any, ...]:
-    """(U_dc, U_C, W_C, P_dc, P_C, I_dc) from the (S, m) sequence; same code for both faces."""
+def _outputs(
+    k: _Consts, S: Any, m: Any, m_prev: Any, E_prev: Any, dt: Any = None
+) -> tuple[Any, ...]:
+    """(U_dc, U_C, W_C, P_dc, P_C, I_dc) from the (S, m) sequence; same code for both faces.
+
+    ``dt``: the step(s) [s], scalar or (N,); default the bus's step.
+    """
+    dt = k.dt if dt is None else dt
     E = S - m
     W_C = k.W_d + E
     U_C = np.sqrt(2.0 * W_C / k.C)
-    P_dc = (m_prev - m) / k.dt  # rectifier fills what the clamp at W_d adds, >= 0
-    P_C = (E_prev - E) / k.dt  # Meike (30)
+    P_dc = (m_prev - m) / dt  # rectifier fills what the clamp at W_d adds, >= 0
+    P_C = (E_prev - E) / dt  # Meike (30)
     I_dc = P_dc / k.U_d
     U_dc = U_C - I_dc * k.rip  # Meike (26)-(27) with X = U_dc,d/I_dc: U_r = I_dc/(12 f C)
     return U_dc, U_C, W_C, P_dc, P_C, I_dc
@@ -171,15 +191,17 @@ def _outputs(k: _Consts, S: Any, m: Any, m_prev: Any, E_prev: Any) -> tuple[Any,
 
 def simulate_dc_bus(
     bus: DcBusParams,
-    dt_s: float,
+    dt_s: float | ArrayLike,
     P_inv: ArrayLike,
     enabled: ArrayLike | None = None,
     state: DcBusState | None = None,
 ) -> DcBusTrace:
     """Whole-trace DC bus: inverter power ``P_inv`` [W] (N,) into :class:`DcBusTrace`.
 
-    ``enabled`` (N,) bool: drives on (γ_br = 1); where False the bus is isolated
-    (P_inv ignored, chopper off). ``state``: start state, default Meike (28).
+    ``dt_s``: the step Δt [s], one value or one per sample (N,) (sample j then
+    lasts dt_s[j]). ``enabled`` (N,) bool: drives on (γ_br = 1); where False
+    the bus is isolated (P_inv ignored, chopper off). ``state``: start state,
+    default Meike (28).
     """
     P = np.asarray(P_inv, dtype=float)
     if P.ndim != 1:
@@ -190,10 +212,12 @@ def simulate_dc_bus(
     en = np.ones(N, dtype=bool) if enabled is None else np.asarray(enabled, dtype=bool)
     if en.shape != (N,):
         raise DriveError(f"enabled: expected shape ({N},), got {en.shape}")
-    k = _Consts(bus, dt_s)
+    steps = step_array(dt_s, N)
+    k = _Consts(bus, float(steps) if steps.ndim == 0 else float(steps.min()))
+    dts = steps if steps.ndim == 1 else None  # None: uniform, k.dt
     st = initial_state(bus) if state is None else state
     P = np.where(en, P, 0.0)
-    x = -(P * k.dt)  # Lindley increments without chopper
+    x = -(P * (k.dt if dts is None else dts))  # Lindley increments without chopper
     en_next = np.zeros(N, dtype=bool)
     en_next[:-1] = en[1:]
 
@@ -205,7 +229,8 @@ def simulate_dc_bus(
     j, chunk = 0, N
     while j < N:
         if en[j] and (gD or S - m >= k.E_on):  # chopper stretch: scalar loop
-            S, m, gD, P_D = _advance(k, S, m, gD, float(P[j]), True)
+            S, m, gD, P_D = _advance(k, S, m, gD, float(P[j]), True,
+                                     None if dts is None else float(dts[j]))  # fmt: skip
             S_out[j], m_out[j], gD_out[j], PD_out[j] = S, m, gD, P_D
             j += 1
             continue
@@ -229,11 +254,27 @@ def simulate_dc_bus(
 
     m_prev = np.concatenate(([st.m_J], m_out[:-1]))
     E_prev = np.concatenate(([st.S_J - st.m_J], (S_out - m_out)[:-1]))
-    U_dc, U_C, W_C, P_dc, P_C, I_dc = _outputs(k, S_out, m_out, m_prev, E_prev)
+    U_dc, U_C, W_C, P_dc, P_C, I_dc = _outputs(k, S_out, m_out, m_prev, E_prev, dts)
     return DcBusTrace(
         U_dc=U_dc, U_C=U_C, W_C=W_C, P_dc=P_dc, P_C=P_C, P_D=PD_out, I_dc=I_dc,
         gamma_D=gD_out, W_C0=k.W_d + (st.S_J - st.m_J), final=DcBusState(S, m, gD),
     )  # fmt: skip
+
+
+def step_array(dt_s: float | ArrayLike, N: int) -> np.ndarray:
+    """Validated steps: a 0-d array for one Δt, else shape (N,); all finite and > 0 [s]."""
+    steps = np.asarray(dt_s, dtype=float)
+    if steps.ndim == 0:
+        check_positive("dt_s", float(steps), "s")
+        return steps
+    if steps.shape != (N,):
+        raise DriveError(f"dt_s: expected one step or shape ({N},), got {steps.shape}")
+    if not (np.all(np.isfinite(steps)) and np.all(steps > 0)):
+        k = int(np.flatnonzero(~(np.isfinite(steps) & (steps > 0)))[0])
+        raise DriveError(f"dt_s[{k}] = {float(steps[k])!r} s: every step must be > 0")
+    if np.all(steps == steps[0]):
+        return np.asarray(steps[0])  # uniform: the scalar path, bit for bit
+    return steps
 
 
 class DcBusSample(NamedTuple):
@@ -273,7 +314,9 @@ class DcBus:
         )
 
 
-def voltage_bounds(bus: DcBusParams, dt_s: float, P_inv: ArrayLike) -> tuple[float, float]:
+def voltage_bounds(
+    bus: DcBusParams, dt_s: float | ArrayLike, P_inv: ArrayLike
+) -> tuple[float, float]:
     """Bounds (lo, hi) [V] on U_dc for a run with inverter power ``P_inv`` [W] (N,).
 
     Let P_gen = max(0, max −P_inv), P_load = max(0, max P_inv), W = ½·C·U².
@@ -293,7 +336,8 @@ def voltage_bounds(bus: DcBusParams, dt_s: float, P_inv: ArrayLike) -> tuple[flo
     /(12·f·C·U_dc,d).
     """
     P = np.asarray(P_inv, dtype=float)
-    C, U_d, dt = bus.C_dc_F, bus.U_dcd_V, float(dt_s)
+    # per-sample steps: the longest step gives the widest (still valid) bounds
+    C, U_d, dt = bus.C_dc_F, bus.U_dcd_V, float(np.max(dt_s))
     P_gen = max(0.0, float(np.max(-P, initial=0.0)))
     P_load = max(0.0, float(np.max(P, initial=0.0)))
     if bus.d_chopper * bus.U_on_V**2 / bus.R_D_ohm >= P_gen:

@@ -61,7 +61,10 @@ def energy_ledger(trace: PowerTrace) -> EnergyLedger:
     dt = trace.dt
 
     def E(P: np.ndarray) -> float:
-        return float(np.sum(P)) * dt
+        if np.ndim(dt) == 0:
+            return float(np.sum(P)) * dt
+        P = np.asarray(P)
+        return float(np.sum(P * (dt if P.ndim == 1 else dt[:, None])))
 
     return EnergyLedger(
         E_ac_J=E(trace.P_ac),

@@ -48,9 +48,9 @@ UNITS = ("rad", "rad_s", "rad_s2", "Nm", "W", "A", "V", "J", "s", "K", "degC", "
 _EXTRA = re.compile(r"^[A-Za-z][A-Za-z0-9_]*?_(" + "|".join(UNITS) + r")$")
 
 
-def trace_columns(trace: PowerTrace, axis_columns: Mapping[str, ArrayLike] | None = None) -> (
-    tuple[list[str], NDArray[np.float64]]
-):
+def trace_columns(
+    trace: PowerTrace, axis_columns: Mapping[str, ArrayLike] | None = None
+) -> tuple[list[str], NDArray[np.float64]]:
     """Column names and the (N, n_columns) table that :func:`write_trace_csv` writes."""
     N, n = trace.P_m.shape
     names = [name for name, _ in ROBOT_COLUMNS]
