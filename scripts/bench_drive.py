@@ -49,6 +49,7 @@ def naive_energy(p: DriveParams, dt: float, tau: np.ndarray, omega: np.ndarray,
     b = p.bus
     C, Ud = b.C_dc_F, b.U_dcd_V
     Wd = 0.5 * C * Ud * Ud
+    W_off = 0.5 * C * b.U_off_V**2
     W, U, gD = 0.5 * C * b.U_dc0_V**2, b.U_dc0_V, 0
     P_dc = [0.0] * N
     for j in range(N):  # pass 2: motors, inverters, DC bus
@@ -64,8 +65,9 @@ def naive_energy(p: DriveParams, dt: float, tau: np.ndarray, omega: np.ndarray,
             P_inv += P_mel + inv.P_loss_N_W * (
                 inv.k_igbt * I * I / inv.I_N_A**2 + (1.0 - inv.k_igbt) * I_avg[i] / inv.I_N_A
             )
-        gD = 1 if U >= b.U_on_V else (0 if U <= b.U_off_V else gD)
+        gD = 1 if U >= b.U_on_V else (0 if W <= W_off + 1e-9 else gD)
         P_D = gD * b.d_chopper * U * U / b.R_D_ohm
+        P_D = min(P_D, max(W - P_inv * dt - W_off, 0.0) / dt)  # off at U_off within the step
         W_new = W - (P_inv + P_D) * dt
         if W_new < Wd:
             P_dc[j], W_new = (Wd - W_new) / dt, Wd
