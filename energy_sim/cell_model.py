@@ -37,6 +37,7 @@ from energy_sim.robot import (
     PayloadParams,
     axis_indices,
     compile_mjcf,
+    import_mjcf,
     load_kr210,
 )
 from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
@@ -140,8 +141,7 @@ def compose_cell(
     ``with_static_parts=False`` leaves out the car body and the skid (floor
     and lights stay).
     """
-    from dm_control import mjcf
-
+    mjcf = import_mjcf()
     if not placements:
         raise ParameterError("placements = (): the cell needs at least one robot")
     names = [p.name for p in placements]

@@ -39,3 +39,28 @@ def atomic_output_dir(target: Path) -> Iterator[Path]:
 def write_json(path: Path, data: dict[str, Any]) -> None:
     """Write ``data`` as indented JSON (finite floats only)."""
     path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+@contextmanager
+def atomic_file(path: Path, newline: str | None = None) -> Iterator[Any]:
+    """Open a text file that appears at ``path`` only once it is completely written.
+
+    The temporary file gets the usual permissions (0666 less the umask), not
+    mkstemp's 0600, since users read these files.
+    """
+    import os
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        os.chmod(tmp, 0o666 & ~umask)
+        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -20,14 +20,13 @@ from __future__ import annotations
 
 import csv
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
 from energy_sim.exceptions import DataError
+from energy_sim.output import atomic_file
 from energy_sim.program import ProgramTimings
 
 LOG_COLUMNS = ("time_s", "APPL_RUN", "IN_HOME", "STOPPED")
@@ -87,17 +86,11 @@ def timings_from_signals(
 def write_state_log(path: str | Path, t: np.ndarray, APPL_RUN, IN_HOME, STOPPED) -> Path:
     """Write the signals as a state-log CSV (atomically) and return its path."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(LOG_COLUMNS)
-            for row in zip(t, APPL_RUN, IN_HOME, STOPPED, strict=True):
-                w.writerow([repr(float(row[0])), *(int(bool(x)) for x in row[1:])])
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path, newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(LOG_COLUMNS)
+        for row in zip(t, APPL_RUN, IN_HOME, STOPPED, strict=True):
+            w.writerow([repr(float(row[0])), *(int(bool(x)) for x in row[1:])])
     return path
 
 

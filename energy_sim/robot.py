@@ -91,6 +91,12 @@ KR210_LIMITS = AxisLimits(
 )
 
 
+#: Joint-side friction of Meike (7), kr210_reference.md §8 **GUESS** (~1.5-2 % of
+#: τ_max for K_c; no identified KR 210 friction is public).
+KR210_FRICTION_KC_NM = (150.0, 150.0, 120.0, 40.0, 30.0, 15.0)
+KR210_FRICTION_KV_NM_S_PER_RAD = (300.0, 300.0, 200.0, 40.0, 30.0, 10.0)
+
+
 class AxisDrivetrain(NamedTuple):
     """Gear and motor numbers that enter the MJCF (armature, force range)."""
 
@@ -340,14 +346,27 @@ def load_kr210(
     ``payload=None`` leaves the flange bare; ``balancer=None`` removes the
     tendon and its sites (a robot without weight balancing).
     """
-    from dm_control import mjcf
-
+    mjcf = import_mjcf()
     root = mjcf.from_path(str(mjcf_path("kr210", "kr210.xml")))
     root.model = name
     apply_balancer(root, balancer)
     if payload is not None:
         apply_payload(root, payload)
     return root
+
+
+def import_mjcf():  # returns the dm_control.mjcf module
+    """``dm_control.mjcf``, imported without GLFW's "DISPLAY missing" warning.
+
+    dm_control imports its GLFW renderer on import; on a machine without a
+    screen that only warns, and energy_sim never renders through it.
+    """
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
+        from dm_control import mjcf
+    return mjcf
 
 
 def build_kr210_model(

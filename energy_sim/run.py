@@ -42,9 +42,28 @@ def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -
     return report
 
 
+def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+    """One robot's program through MuJoCo and the drive chain; traces to CSV."""
+    from energy_sim.robot_program import RobotModel, motor_peak_torque_Nm
+    from energy_sim.robot_report import format_report, results_dict, write_figure, write_outputs
+
+    spec = scenario.spec
+    robot = RobotModel(spec.robot)
+    run = robot.run(spec.program, spec.dt_s, spec.hold_until_s)
+    peak = motor_peak_torque_Nm(robot.model)
+    report = format_report(run, peak)
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "results.json", results_dict(run, scenario.name, peak))
+        write_outputs(run, tmp)
+        write_figure(run, tmp / "power.png")
+        (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+    return report
+
+
 #: The job run for each scenario kind.
 JOBS: dict[str, Callable[[Scenario, Path, bool], str]] = {
     "cartesian_axis": run_cartesian_axis,
+    "robot_program": run_robot_program,
 }
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from energy_sim.drive.chain import PowerTrace
 from energy_sim.exceptions import DriveError
+from energy_sim.output import atomic_file
 
 #: (column name, PowerTrace attribute) of the robot-level signals.
 ROBOT_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -91,17 +91,9 @@ def write_trace_csv(
     """
     path = Path(path)
     names, table = trace_columns(trace, axis_columns)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            np.savetxt(fh, table, fmt=float_format, delimiter=",", header=",".join(names),
-                       comments="")  # fmt: skip
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path, newline="\n") as fh:
+        np.savetxt(fh, table, fmt=float_format, delimiter=",", header=",".join(names),
+                   comments="")  # fmt: skip
     return path
 
 

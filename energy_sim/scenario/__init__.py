@@ -22,8 +22,9 @@ def schemas() -> dict[str, type]:
     without importing every schema (and the physics they validate).
     """
     from energy_sim.scenario.cartesian_axis import CartesianAxisScenario
+    from energy_sim.scenario.robot_program import RobotProgramScenario
 
-    return {"cartesian_axis": CartesianAxisScenario}
+    return {"cartesian_axis": CartesianAxisScenario, "robot_program": RobotProgramScenario}
 
 
 @dataclass(frozen=True)

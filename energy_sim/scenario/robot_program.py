@@ -1,0 +1,38 @@
+"""Schema of ``kind: robot_program`` scenarios: one KR 210-class robot, one program."""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from energy_sim.program import ProgramSpec
+from energy_sim.robot_program import RobotSpec
+from energy_sim.scenario.base import StrictModel
+
+
+class RobotProgramScenario(StrictModel):
+    """Sample the program, split its loads in MuJoCo, run the drive chain, write traces."""
+
+    kind: Literal["robot_program"]
+    name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    description: str = ""
+    robot: RobotSpec = RobotSpec()
+    program: ProgramSpec
+    dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.program)
+    hold_until_s: float | None = None  # wait at home until this time [s], e.g. the cycle end
+
+    @field_validator("dt_s")
+    @classmethod
+    def _dt(cls, value: float) -> float:
+        if not (math.isfinite(value) and 0 < value <= 0.05):
+            raise ValueError(f"dt_s = {value!r} s: must be in (0, 0.05]")
+        return value
+
+    @field_validator("hold_until_s")
+    @classmethod
+    def _hold(cls, value: float | None) -> float | None:
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"hold_until_s = {value!r} s: must be > 0")
+        return value
