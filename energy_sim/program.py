@@ -186,10 +186,21 @@ class ProgramPlan:
             for s in self.segments
         ]  # fmt: skip
 
-    def sample(self, dt_s: float, hold_until_s: float | None = None) -> ProgramSamples:
-        """Sample the program (and an optional hold at home until ``hold_until_s``)."""
+    def sample(
+        self, dt_s: float, hold_until_s: float | None = None, standstill_dt_s: float | None = None
+    ) -> ProgramSamples:
+        """Sample the program (and an optional hold at home until ``hold_until_s``).
+
+        ``standstill_dt_s``: a coarser step for standstills (loads are constant
+        there); the first ``SETTLE_S`` of each standstill keeps ``dt_s`` so that
+        the DC bus settles on the fine grid. None: ``dt_s`` everywhere.
+        """
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise TrajectoryError(f"dt_s = {dt_s!r} s: must be > 0")
+        if standstill_dt_s is not None and not (
+            math.isfinite(standstill_dt_s) and standstill_dt_s >= dt_s
+        ):
+            raise TrajectoryError(f"standstill_dt_s = {standstill_dt_s!r} s: must be >= dt_s")
         end = self.duration_s
         if hold_until_s is not None and not hold_until_s >= end:
             raise TrajectoryError(
@@ -197,9 +208,13 @@ class ProgramPlan:
             )
         parts = []
         for k, seg in enumerate(self.segments):
-            ref = seg.duration_s * seg.override if seg.kind == "home" else seg.duration_s
-            n = max(1, math.ceil(ref / dt_s - 1e-9))
-            t = np.linspace(seg.t_start, seg.t_end, n + 1)[:-1]  # half-open [start, end)
+            if seg.move is None:
+                t = standstill_nodes(seg.t_start, seg.t_end, dt_s, standstill_dt_s)[:-1]
+                n = len(t)
+            else:
+                ref = seg.duration_s * seg.override if seg.kind == "home" else seg.duration_s
+                n = max(1, math.ceil(ref / dt_s - 1e-9))
+                t = np.linspace(seg.t_start, seg.t_end, n + 1)[:-1]  # half-open [start, end)
             if seg.move is None:
                 q = np.broadcast_to(seg.pose, (n, len(seg.pose))).copy()
                 zero = np.zeros_like(q)
@@ -210,8 +225,7 @@ class ProgramPlan:
         # the arrival home, then the optional hold at home
         t_hold = np.array([end])
         if hold_until_s is not None and hold_until_s > end:
-            n = max(1, math.ceil((hold_until_s - end) / dt_s - 1e-9))
-            t_hold = np.linspace(end, hold_until_s, n + 1)
+            t_hold = standstill_nodes(end, hold_until_s, dt_s, standstill_dt_s)
         q = np.broadcast_to(self.home_pose, (len(t_hold), len(self.home_pose))).copy()
         zero = np.zeros_like(q)
         parts.append((t_hold, q, zero, zero.copy(), np.full(len(t_hold), -1), True))
@@ -229,6 +243,30 @@ class ProgramPlan:
             IN_HOME=in_home,
             STOPPED=stopped | in_home,
         )
+
+
+#: Time [s] at the start of a standstill sampled with the fine step (see sample()).
+SETTLE_S = 0.2
+
+
+def standstill_nodes(
+    t0: float, t1: float, dt_s: float, coarse_dt_s: float | None, extra: tuple[float, ...] = ()
+) -> np.ndarray:
+    """Sample instants from t0 to t1 inclusive: ``dt_s`` for ``SETTLE_S``, then <= coarse.
+
+    ``extra`` instants inside (t0, t1) become nodes too (e.g. a brake closing).
+    """
+    if coarse_dt_s is None or coarse_dt_s <= dt_s or t1 - t0 <= SETTLE_S:
+        n = max(1, math.ceil((t1 - t0) / dt_s - 1e-9))
+        nodes = np.linspace(t0, t1, n + 1)
+    else:
+        n1 = max(1, math.ceil(SETTLE_S / dt_s - 1e-9))
+        n2 = max(1, math.ceil((t1 - t0 - SETTLE_S) / coarse_dt_s - 1e-9))
+        nodes = np.concatenate(
+            [np.linspace(t0, t0 + SETTLE_S, n1 + 1)[:-1], np.linspace(t0 + SETTLE_S, t1, n2 + 1)]
+        )
+    inside = [x for x in extra if t0 < x < t1 and not np.any(np.isclose(nodes, x, atol=1e-12))]
+    return np.sort(np.concatenate([nodes, inside])) if inside else nodes
 
 
 def plan(

@@ -130,6 +130,20 @@ class RobotModel:
             )
         self.dynamics = InverseDynamics(self.model)
 
+    def plan(self, program: ProgramSpec, home_override: float | None = None) -> ProgramPlan:
+        """The program's moves planned within this robot's limits and joint ranges."""
+        return plan(program, self.spec.limits, self.ranges, home_override)
+
+    @staticmethod
+    def brake_hold_signal(plan_: ProgramPlan, samples: ProgramSamples) -> np.ndarray:
+        """Samples (N,) during which the brakes must stay open regardless of T_b.
+
+        Moving, and process standstills: Meike IV-B keeps the brakes open there
+        (to spare switching cycles); after a wait standstill or at home they
+        close T_b after the motion end.
+        """
+        return ~samples.STOPPED | _process_standstill(plan_, samples)
+
     def run(
         self,
         program: ProgramSpec,
@@ -138,13 +152,13 @@ class RobotModel:
         home_override: float | None = None,
     ) -> RobotRun:
         """Plan, sample, split, drive: one run of ``program``."""
-        p = plan(program, self.spec.limits, self.ranges, home_override)
+        p = self.plan(program, home_override)
         s = p.sample(dt_s, hold_until_s)
         split = self.dynamics.split(s.q, s.qd, s.qdd)
         fr = self.spec.friction
         loads = motor_loads(split, s.qd, self.gear, fr)
         steps = np.diff(s.t)
-        moving = ~s.STOPPED[:-1]
+        moving = self.brake_hold_signal(p, s)[:-1]
         b = self.spec.brakes
         brakes = brake_schedule(moving, steps, b.T_b_s, T_min_s=b.T_min_s,
                                 dynamic_release_at_end=b.dynamic_release_at_end)  # fmt: skip
@@ -155,6 +169,11 @@ class RobotModel:
             brakes=brakes, trace=trace, ledger=energy_ledger(trace), timings=p.timings(),
             signal_timings=timings_from_signals(s.t, s.APPL_RUN, s.IN_HOME, s.STOPPED),
         )  # fmt: skip
+
+
+def _process_standstill(plan_: ProgramPlan, samples: ProgramSamples) -> np.ndarray:
+    kinds = np.array([seg.standstill_kind == "process" for seg in plan_.segments] + [False])
+    return kinds[samples.segment]  # segment −1 (hold at home) maps to the appended False
 
 
 def motor_peak_torque_Nm(model: mujoco.MjModel) -> np.ndarray:

@@ -60,10 +60,98 @@ def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) ->
     return report
 
 
+def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+    """Meike Sec. IV: β_opt per robot and T_b, strategies O1-O6, Tables II-III, figures."""
+    import numpy as np
+    from tqdm import tqdm
+
+    from energy_sim.cell import Cell, CellRobot
+    from energy_sim.cell_report import (
+        format_tables,
+        results_dict,
+        write_decomposition_figure,
+        write_figures,
+        write_tables_csv,
+    )
+    from energy_sim.cell_study import BRAKE_DELAYS_S, decomposition, run_cell_study
+    from energy_sim.drive import write_trace_csv
+
+    spec = scenario.spec
+    names = list(spec.robots)
+    bar = tqdm(total=len(names) * (1 + len(BRAKE_DELAYS_S)) + 1, disable=quiet,
+               desc="welding cell", unit="step", file=sys.stderr)  # fmt: skip
+    robots = []
+    for name in names:
+        r = spec.robots[name]
+        robots.append(CellRobot(name, r.robot, r.program, spec.dt_s, spec.standstill_dt_s))
+        bar.set_postfix_str(f"{name}: MuJoCo split of the reference program")
+        bar.update()
+    cell = Cell(robots, spec.transfer_time_s)
+    if spec.clearance_m is not None:
+        _check_cell_clearance(scenario, spec.clearance_m)
+    bar.update()
+
+    def progress(msg: str) -> None:
+        bar.set_postfix_str(msg)
+        bar.update()
+
+    w = spec.brake_wear
+    study = run_cell_study(cell, spec.beta_grid_step,
+                           production_h_per_year=w.production_hours_per_year,
+                           warranty_cycles=w.warranty_cycles, lifetime_years=w.lifetime_years,
+                           progress=progress, workers=spec.workers)  # fmt: skip
+    bar.close()
+    report = format_tables(study)
+    # Fig. 5 decomposition for the robot with the widest β range
+    k = int(np.argmin(cell.timing.beta_min))
+    betas = np.linspace(cell.timing.beta_min[k], 1.0, 25)
+    rows = {T: decomposition(cell, k, betas, T) for T in BRAKE_DELAYS_S}
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "results.json", results_dict(study, scenario.name))
+        write_tables_csv(study, tmp)
+        write_figures(study, tmp)
+        write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
+        for j, rs in enumerate(study.robots):
+            for strat in spec.traces:
+                run = rs.runs[strat]
+                write_trace_csv(tmp / f"trace_{rs.name}_{strat}.csv", run.trace,
+                                cell.robots[j].axis_columns(run, cell.timing, j))  # fmt: skip
+        (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+    return report
+
+
+def _check_cell_clearance(scenario: Scenario, clearance_m: float) -> None:
+    """Every pair of robots keeps ``clearance_m`` at every combination of program poses."""
+    import numpy as np
+
+    from energy_sim.cell_model import RobotPlacement, build_cell_model, min_robot_distance
+    from energy_sim.exceptions import ScenarioError
+
+    spec = scenario.spec
+    placements, poses = [], {}
+    for name, r in spec.robots.items():
+        placements.append(RobotPlacement(name, pos_m=r.base_pos_m, yaw_deg=r.base_yaw_deg,
+                                         payload=r.robot.payload, balancer=r.robot.balancer,
+                                         a1_sector_deg=(-185.0, 185.0)))  # fmt: skip
+        poses[name] = np.radians(np.array(list(r.program.poses_deg.values()), dtype=float))
+    if len(placements) < 2:
+        return
+    model = build_cell_model(placements, with_static_parts=False)
+    c = min_robot_distance(model, poses, distmax_m=max(1.0, 2 * clearance_m))
+    if c.distance_m < clearance_m:
+        raise ScenarioError(
+            f"{scenario.path}: clearance_m = {clearance_m!r} m: robots {c.robot_a} and "
+            f"{c.robot_b} come {c.distance_m:.3f} m close ({c.geom_a} / {c.geom_b}) at program "
+            f"poses {np.degrees(c.pose_a).round(1).tolist()} / "
+            f"{np.degrees(c.pose_b).round(1).tolist()} deg"
+        )
+
+
 #: The job run for each scenario kind.
 JOBS: dict[str, Callable[[Scenario, Path, bool], str]] = {
     "cartesian_axis": run_cartesian_axis,
     "robot_program": run_robot_program,
+    "welding_cell": run_welding_cell,
 }
 
 

@@ -23,8 +23,13 @@ def schemas() -> dict[str, type]:
     """
     from energy_sim.scenario.cartesian_axis import CartesianAxisScenario
     from energy_sim.scenario.robot_program import RobotProgramScenario
+    from energy_sim.scenario.welding_cell import WeldingCellScenario
 
-    return {"cartesian_axis": CartesianAxisScenario, "robot_program": RobotProgramScenario}
+    return {
+        "cartesian_axis": CartesianAxisScenario,
+        "robot_program": RobotProgramScenario,
+        "welding_cell": WeldingCellScenario,
+    }
 
 
 @dataclass(frozen=True)

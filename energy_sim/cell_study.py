@@ -1,0 +1,173 @@
+"""Meike Sec. IV-B for a cell: β_opt per robot and T_b, strategies O1-O6, brake wear.
+
+For each robot and each brake delay of the strategies (20 s, 5 s, dynamic
+0.1 s) the energy signature E_k(β) is evaluated over β_valid (and into the
+forbidden zone, for the figures) and its global minimum β_opt found (51) with
+:func:`~energy_sim.cell_timing.find_beta_opt` — the kink where T_b = t_r
+(Meike (49)) is a grid node, so the two local minima of R2 at T_b = 20 s are
+both seen. O1-O3 are the signatures at β = 1, O4-O6 at β_opt; the cell's
+energy is the sum over the robots (42).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from energy_sim.cell import Cell, PeriodRun
+from energy_sim.cell_timing import STRATEGIES, BetaOptimum, BrakeWear, brake_wear, find_beta_opt
+
+#: Brake delays [s] of the strategies, in the order of Table II's columns.
+BRAKE_DELAYS_S: tuple[float, ...] = tuple(dict.fromkeys(s.T_b_s for s in STRATEGIES))
+
+
+@dataclass
+class RobotStudy:
+    """One robot's results; energies in J, β as fractions."""
+
+    name: str
+    usage: float
+    beta_min: float
+    t_c_s: float
+    t_h_s: float
+    t_ah_s: float
+    beta_opt: dict[float, BetaOptimum] = field(default_factory=dict)  # by T_b
+    signature: dict[float, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    runs: dict[str, PeriodRun] = field(default_factory=dict)  # by strategy name
+    wear: dict[str, BrakeWear] = field(default_factory=dict)  # by strategy name
+
+    def saving_pct(self, strategy: str) -> float:
+        """Change of energy against O1 [%] (negative: saved)."""
+        ref = self.runs["O1"].E_J
+        return 100.0 * (self.runs[strategy].E_J - ref) / ref
+
+
+@dataclass
+class CellStudy:
+    """The cell's results: per robot, and the sums of Meike (42)."""
+
+    t_gc_s: float
+    t_t_s: float
+    robots: list[RobotStudy]
+    evaluations: int
+
+    def cell_energy_J(self, strategy: str) -> float:
+        return sum(r.runs[strategy].E_J for r in self.robots)
+
+    def cell_saving_pct(self, strategy: str) -> float:
+        ref = self.cell_energy_J("O1")
+        return 100.0 * (self.cell_energy_J(strategy) - ref) / ref
+
+
+def run_cell_study(
+    cell: Cell,
+    grid_step: float = 0.02,
+    forbidden_points: int = 8,
+    production_h_per_year: float = 5000.0,
+    warranty_cycles: float = 5e6,
+    lifetime_years: float = 14.0,
+    progress: Callable[[str], None] | None = None,
+    workers: int = 1,
+) -> CellStudy:
+    """All of Meike Sec. IV-B for ``cell``; ``progress`` is told each finished step.
+
+    ``grid_step``: β grid of the search (Brent then refines to grid_step/100);
+    ``workers`` > 1 runs the (robot, T_b) searches in forked processes (same
+    numbers: each search is deterministic and independent).
+    """
+    tm = cell.timing
+    tasks = [(k, T_b) for k in range(len(cell.robots)) for T_b in BRAKE_DELAYS_S]
+    args = [(k, T_b, grid_step, forbidden_points) for k, T_b in tasks]
+    results: dict[tuple[int, float], tuple[BetaOptimum, np.ndarray, np.ndarray]] = {}
+    if workers > 1 and len(tasks) > 1:
+        import multiprocessing
+
+        global _CELL
+        _CELL = cell  # inherited by the forked workers, not pickled
+        try:
+            with multiprocessing.get_context("fork").Pool(workers) as pool:
+                for (k, T_b), res in zip(tasks, pool.imap(_search_task, args), strict=True):
+                    results[(k, T_b)] = res
+                    if progress:
+                        progress(f"{cell.robots[k].name} T_b = {T_b:g} s: "
+                                 f"beta_opt = {100 * res[0].beta:.1f} %")  # fmt: skip
+        finally:
+            _CELL = None
+    else:
+        for (k, T_b), a in zip(tasks, args, strict=True):
+            results[(k, T_b)] = _search(cell, *a)
+            if progress:
+                progress(f"{cell.robots[k].name} T_b = {T_b:g} s: "
+                         f"beta_opt = {100 * results[(k, T_b)][0].beta:.1f} %")  # fmt: skip
+    robots, total = [], 0
+    for k, robot in enumerate(cell.robots):
+        rs = RobotStudy(robot.name, tm.usage[k], tm.beta_min[k], robot.timing.t_c_s,
+                        robot.timing.t_h_s, tm.t_ah_s[k])  # fmt: skip
+        for T_b in BRAKE_DELAYS_S:
+            opt, betas, energies = results[(k, T_b)]
+            rs.beta_opt[T_b] = opt
+            rs.signature[T_b] = (betas, energies)
+            total += len(betas)
+        for s in STRATEGIES:
+            beta = rs.beta_opt[s.T_b_s].beta if s.optimise_beta else 1.0
+            run = robot.period(beta, s.T_b_s, tm, k)
+            rs.runs[s.name] = run
+            rs.wear[s.name] = brake_wear(run.brake_cycles, run.period_s, production_h_per_year,
+                                         limit_cycles=warranty_cycles,
+                                         lifetime_years=lifetime_years)  # fmt: skip
+        robots.append(rs)
+    return CellStudy(tm.t_gc_s, tm.t_t_s, robots, total)
+
+
+_CELL: Cell | None = None
+
+
+def _search_task(args: tuple) -> tuple[BetaOptimum, np.ndarray, np.ndarray]:
+    return _search(_CELL, *args)
+
+
+def _search(
+    cell: Cell, k: int, T_b: float, grid_step: float, forbidden_points: int
+) -> tuple[BetaOptimum, np.ndarray, np.ndarray]:
+    """β_opt (51) of robot k at T_b, and the signature points evaluated on the way."""
+    cache: dict[float, float] = {}
+
+    def energy(beta: float) -> float:
+        if beta not in cache:
+            cache[beta] = cell.energy(k, beta, T_b)
+        return cache[beta]
+
+    beta_min = cell.timing.beta_min[k]
+    opt = find_beta_opt(
+        energy, beta_min, grid_step, breakpoints=cell.timing.brake_breakpoints(k, T_b)
+    )
+    lo = max(0.5 * beta_min, 0.02)
+    for b in np.linspace(lo, beta_min, forbidden_points, endpoint=False):
+        energy(float(b))
+    betas = np.array(sorted(cache))
+    return opt, betas, np.array([cache[b] for b in betas])
+
+
+def decomposition(cell: Cell, k: int, betas: np.ndarray, T_b_s: float) -> dict[str, np.ndarray]:
+    """Meike Fig. 5 / (40)-(41) for robot k: actuator energies [J] versus β.
+
+    Over the part of the period that β changes (from t_o to the period end):
+    E_m = ∫ΣP_mel during the scaled move home, E_idle = ∫ΣP_mel while waiting
+    at home with the brakes open, E_br = ∫P_br. Only the actuators, as in
+    Sec. III (no inverter, bus, rectifier or cabinet terms).
+    """
+    robot, t_o = cell.robots[k], cell.robots[k].timing.t_o_s
+    out = {"beta": np.asarray(betas, dtype=float), "E_m": [], "E_idle": [], "E_br": []}
+    for beta in out["beta"]:
+        run = robot.period(float(beta), T_b_s, cell.timing, k)
+        tr = run.trace
+        dt = np.broadcast_to(tr.dt, tr.t.shape)
+        mel = tr.P_mel.sum(axis=1) * dt
+        move = (tr.t >= t_o) & (tr.t < run.t_prog_end_s)
+        wait = tr.t >= run.t_prog_end_s
+        out["E_m"].append(float(mel[move].sum()))
+        out["E_idle"].append(float(mel[wait].sum()))
+        out["E_br"].append(float((tr.P_br * dt)[tr.t >= t_o].sum()))
+    return {key: np.asarray(v) for key, v in out.items()}

@@ -1,0 +1,73 @@
+"""Schema of ``kind: welding_cell`` scenarios: the multi-robot cell of Meike Sec. IV."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+from pydantic import Field, field_validator
+
+from energy_sim.program import ProgramSpec
+from energy_sim.robot_program import RobotSpec
+from energy_sim.scenario.base import StrictModel
+
+
+class CellRobotSpec(StrictModel):
+    """One robot of the cell: where it stands, what it carries, what it runs."""
+
+    base_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base_yaw_deg: float = 0.0
+    robot: RobotSpec = RobotSpec()
+    program: ProgramSpec
+
+
+class BrakeWearSpec(StrictModel):
+    """Production time and the brake warranty limit (Meike IV-B, [33])."""
+
+    production_hours_per_year: float = Field(default=5000.0, gt=0, le=8784)
+    warranty_cycles: float = Field(default=5e6, gt=0)
+    lifetime_years: float = Field(default=14.0, gt=0)
+
+
+class WeldingCellScenario(StrictModel):
+    """Robots without shared workspace; R1..Rm in order, the leader sets t_gc (43)."""
+
+    kind: Literal["welding_cell"]
+    name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    description: str = ""
+    transfer_time_s: float = 6.0  # t_t: car body transfer between cells
+    dt_s: float = 1e-3  # sample step of the moves [s]
+    standstill_dt_s: float = 0.05  # step in standstills after 0.2 s at dt_s [s]
+    beta_grid_step: float = Field(default=0.02, gt=0, le=0.1)  # β grid; Brent refines to 1/100
+    workers: int = Field(default=2, ge=1, le=64)  # processes for the β searches
+    brake_wear: BrakeWearSpec = BrakeWearSpec()
+    clearance_m: float | None = 0.30  # minimum distance between robots at program poses
+    traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
+    robots: dict[str, CellRobotSpec]
+    #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
+    #: not read otherwise
+    definitions: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("transfer_time_s")
+    @classmethod
+    def _t_t(cls, value: float) -> float:
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"transfer_time_s = {value!r} s: must be >= 0")
+        return value
+
+    @field_validator("dt_s", "standstill_dt_s")
+    @classmethod
+    def _steps(cls, value: float, info) -> float:
+        if not (math.isfinite(value) and 0 < value <= 0.5):
+            raise ValueError(f"{info.field_name} = {value!r} s: must be in (0, 0.5]")
+        return value
+
+    @field_validator("robots")
+    @classmethod
+    def _names(cls, value: dict[str, CellRobotSpec]) -> dict[str, CellRobotSpec]:
+        if not 1 <= len(value) <= 8:
+            raise ValueError(f"robots: {len(value)} given, the cell needs 1 to 8 robots")
+        for name in value:
+            if not name.isidentifier():
+                raise ValueError(f"robots.{name}: robot names must be identifiers (e.g. R1)")
+        return value
