@@ -39,7 +39,7 @@ class WeldingCellScenario(StrictModel):
     dt_s: float = 1e-3  # sample step of the moves [s]
     standstill_dt_s: float = 0.05  # step in standstills after 0.2 s at dt_s [s]
     beta_grid_step: float = Field(default=0.02, gt=0, le=0.1)  # β grid; Brent refines to 1/100
-    workers: int = Field(default=2, ge=1, le=64)  # processes for the β searches
+    workers: int = Field(default=1, ge=1, le=64)  # processes for the β searches (fork)
     brake_wear: BrakeWearSpec = BrakeWearSpec()
     clearance_m: float | None = 0.30  # minimum distance between robots at program poses
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
