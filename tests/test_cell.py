@@ -1,0 +1,168 @@
+"""The four-robot cell: calibration to Table II, periods, the β identity, Tables II-III."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from energy_sim.cell import Cell, CellRobot
+from energy_sim.drive import energy_ledger, simulate_drive
+from energy_sim.dynamics import motor_loads
+from energy_sim.run import main
+from energy_sim.scenario import load_scenario
+
+TABLE_II = {  # Meike Table II: usage t_c/t_gc and beta_min
+    "R1": (1.00, 1.00),
+    "R2": (0.48, 0.08),
+    "R3": (0.79, 0.20),
+    "R4": (0.91, 0.38),
+}
+
+
+@pytest.fixture(scope="module")
+def spec(repo_root):
+    return load_scenario(repo_root / "scenarios" / "welding_cell.yaml").spec
+
+
+@pytest.fixture(scope="module")
+def cell(spec):
+    robots = [CellRobot(n, r.robot, r.program, spec.dt_s, spec.standstill_dt_s)
+              for n, r in spec.robots.items()]  # fmt: skip
+    return Cell(robots, spec.transfer_time_s)
+
+
+def test_calibrated_to_table_ii(cell):
+    tm = cell.timing
+    assert tm.leader == 0 and tm.t_t_s == 6.0
+    assert tm.t_gc_s == pytest.approx(43.7, abs=1e-3)
+    for k, r in enumerate(cell.robots):
+        usage, beta_min = TABLE_II[r.name]
+        assert tm.usage[k] == pytest.approx(usage, abs=0.01), r.name  # ±1 percentage point
+        assert tm.beta_min[k] == pytest.approx(beta_min, abs=0.01), r.name
+    # DESIGN: t_h about 2-2.5 s (R2: 1.976 s is what Table II's 8 % implies at t_gc = 43.7 s)
+    assert all(1.9 <= r.timing.t_h_s <= 2.5 for r in cell.robots)
+
+
+def test_period_ledger_and_grid_power(cell):
+    for k in range(4):
+        run = cell.robots[k].period(1.0, 20.0, cell.timing, k)
+        assert run.ledger.relative_residual < 1e-9
+        assert np.all(run.trace.P_ac >= 0)
+        assert run.period_s == pytest.approx(cell.timing.t_gc_s + cell.timing.t_t_s, abs=1e-9)
+        assert float(np.sum(run.trace.dt)) == pytest.approx(run.period_s, abs=1e-9)
+
+
+def test_brakes_close_T_b_after_arrival_and_drives_go_off(cell):
+    k = 1  # R2 waits 28.7 s at home
+    for T_b in (20.0, 5.0, 0.1, 0.0):
+        run = cell.robots[k].period(1.0, T_b, cell.timing, k)
+        closed = run.trace.t[run.trace.gamma_br == 0]
+        assert closed.min() == pytest.approx(run.t_prog_end_s + max(T_b, 0.1), abs=1e-9)
+        assert run.brake_cycles == 1
+        off = run.trace.gamma_br == 0
+        np.testing.assert_array_equal(run.trace.P_ac[off], run.trace.P_cab[off])
+
+
+def test_forbidden_zone_period(cell):
+    k, tm = 2, cell.timing
+    beta = 0.5 * tm.beta_min[k]
+    run = cell.robots[k].period(beta, 20.0, tm, k)
+    t_s = cell.robots[k].timing.t_h_s / beta
+    assert run.forbidden
+    assert run.period_s == pytest.approx(cell.robots[k].timing.t_o_s + t_s + tm.t_t_s, abs=1e-9)
+    assert run.period_s > tm.t_gc_s + tm.t_t_s
+
+
+@pytest.mark.parametrize("beta", [1.0, 0.5, 0.2])
+def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
+    """E_k(β) with Meike (37) = re-planning + re-sampling + MuJoCo at β (R3, T_b = 5 s)."""
+    k, T_b = 2, 5.0
+    r = cell.robots[k]
+    fast = r.period(beta, T_b, cell.timing, k)
+    p = r.robot.plan(r.program, home_override=beta)
+    s = p.sample(r.dt_s, standstill_dt_s=r.standstill_dt_s)
+    prog = s.segment >= 0
+    split = r.robot.dynamics.split(s.q[prog], s.qd[prog], s.qdd[prog])
+    loads = motor_loads(split, s.qd[prog], r.robot.gear, r.robot.spec.friction)
+    n = int(prog.sum())
+    np.testing.assert_allclose(s.t[prog], fast.trace.t[:n], rtol=0, atol=1e-12)
+    hold = np.broadcast_to(r._hold_tau_m, (len(fast.trace.t) + 1 - n, 6))
+    tau = np.concatenate([loads.tau_m, hold])
+    omega = np.concatenate([loads.omega_m, np.zeros((len(fast.trace.t) + 1 - n, 6))])
+    t = np.concatenate([fast.trace.t, [fast.period_s]])
+    direct = simulate_drive(r.robot.spec.drive, np.diff(t), tau[:-1], omega[:-1],
+                            fast.trace.gamma_br)  # fmt: skip
+    assert energy_ledger(direct).E_ac_J == pytest.approx(fast.E_J, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def cli(repo_root, tmp_path_factory):
+    data = yaml.safe_load((repo_root / "scenarios" / "welding_cell.yaml").read_text())
+    data["traces"] = ["O6"]
+    path = tmp_path_factory.mktemp("cell") / "cell.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = path.parent / "out"
+    rc = main([str(path), "--out", str(out), "--quiet"])
+    return rc, out
+
+
+def test_cell_report_files(cli):
+    rc, out = cli
+    assert rc == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted([
+        "decomposition.png", "durations.png", "energy_signatures.png", "report.txt",
+        "results.json", "table2.csv", "table3.csv", "trace_R1_O6.csv", "trace_R2_O6.csv",
+        "trace_R3_O6.csv", "trace_R4_O6.csv",
+    ])  # fmt: skip
+    text = (out / "report.txt").read_text()
+    assert "Table II" in text and "Table III" in text and "Cell" in text
+    t2 = (out / "table2.csv").read_text().splitlines()
+    assert t2[0].startswith("robot,usage,beta_min_pct") and len(t2) == 5
+
+
+def test_results_follow_the_paper_structure(cli):
+    _, out = cli
+    res = json.loads((out / "results.json").read_text())
+    robots, cell = res["robots"], res["cell"]
+    assert set(robots) == {"R1", "R2", "R3", "R4"}
+    # R1 leads: no time to scale
+    assert robots["R1"]["beta_opt"] == {"20": 1.0, "5": 1.0, "0.1": 1.0}
+    for name, r in robots.items():
+        s = r["saving_pct"]
+        for T, b in r["beta_opt"].items():
+            assert r["beta_min"] - 1e-12 <= b <= 1.0, (name, T)
+        # savings (negative changes) order as O3 >= O2 >= 0 and O6 >= O5 >= O4 >= 0
+        assert s["O3"] <= s["O2"] + 1e-9 <= 1e-9, (name, s)
+        assert s["O6"] <= s["O5"] + 1e-9 and s["O5"] <= s["O4"] + 1e-9 and s["O4"] <= 1e-9
+        assert 40 <= r["E_ref_kJ"] <= 110  # Table III regime: 53-93 kJ per robot
+    assert -10 < cell["saving_pct"]["O6"] < -1  # single-digit percent (Table III: -7.3 %)
+    assert cell["E_ref_kJ"] == pytest.approx(sum(r["E_ref_kJ"] for r in robots.values()))
+    # beta_opt at T_b = 20 s for R3, R4 is beta_min: the brakes never close, slower is cheaper
+    for name in ("R3", "R4"):
+        assert robots[name]["beta_opt"]["20"] == pytest.approx(robots[name]["beta_min"], abs=5e-3)
+
+
+def test_brake_wear_is_flagged(cli):
+    _, out = cli
+    res = json.loads((out / "results.json").read_text())
+    r1 = res["robots"]["R1"]
+    assert r1["brake_cycles_per_year"]["O1"] == 0  # R1 never waits long enough at T_b = 20 s
+    # dynamic release closes the brakes once per 49.7 s cycle: 5000 h/yr -> 362 000 cycles
+    assert r1["brake_cycles_per_year"]["O3"] == pytest.approx(5000 * 3600 / 49.7, rel=1e-3)
+    assert r1["brake_limit_exceeded"]["O3"] is True  # > 5e6 / 14 = 357 143 per year
+
+
+def test_two_local_minima_for_R2_at_20_s(cli):
+    """The kink where T_b = t_r (49) splits R2's T_b = 20 s signature (Meike Sec. IV-B)."""
+    _, out = cli
+    res = json.loads((out / "results.json").read_text())
+    sig = res["robots"]["R2"]["signature"]["20"]
+    b, e = np.array(sig["beta"]), np.array(sig["E_kJ"])
+    valid = b >= res["robots"]["R2"]["beta_min"] - 1e-12
+    b, e = b[valid], e[valid]
+    interior = np.flatnonzero((e[1:-1] <= e[:-2]) & (e[1:-1] <= e[2:])) + 1
+    assert len(interior) + int(e[0] <= e[1]) >= 2  # two local minima on the grid
