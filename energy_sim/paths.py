@@ -1,4 +1,9 @@
-"""Where the hand-written MJCF files live: the repository's ``mjcf/`` folder."""
+"""Where the hand-written MJCF files live.
+
+In a checkout, ``energy_sim/mjcf`` is a link to the repository's top-level
+``mjcf/`` folder; an installed wheel carries a copy of it at the same place
+(``pyproject.toml`` package data). Both are found the same way.
+"""
 
 from __future__ import annotations
 
@@ -6,17 +11,20 @@ from pathlib import Path
 
 from energy_sim.exceptions import ModelError
 
+_PACKAGE = Path(__file__).resolve().parent
+
 
 def mjcf_dir() -> Path:
-    """The repository's ``mjcf/`` folder, next to the ``energy_sim`` package.
+    """The ``mjcf/`` folder: inside the package, else next to it (a checkout).
 
-    Raises :class:`ModelError` naming the path it looked at if it is missing
-    (e.g. a wheel installed without the model files).
+    Raises :class:`ModelError` naming the paths it looked at if neither exists.
     """
-    path = Path(__file__).resolve().parent.parent / "mjcf"
-    if not path.is_dir():
-        raise ModelError(f"{path}: MJCF folder not found (expected next to the energy_sim package)")
-    return path
+    candidates = (_PACKAGE / "mjcf", _PACKAGE.parent / "mjcf")
+    for path in candidates:
+        if path.is_dir():
+            return path.resolve()
+    looked = " and ".join(str(p) for p in candidates)
+    raise ModelError(f"MJCF folder not found at {looked} (reinstall the package)")
 
 
 def mjcf_path(*parts: str) -> Path:

@@ -46,3 +46,15 @@ def test_ci_runs_exactly_the_readme_test_command(repo_root):
     blocks = re.findall(r"```sh\n(.+?)\n```", readme, re.S)
     assert cmd in blocks[:2], "the README quick start's second command is the CI test command"
     assert "venv" in ci and "python -m energy_sim.run scenarios/" in blocks[0]
+
+
+def test_models_ship_inside_the_package(repo_root):
+    """energy_sim/mjcf (a link in the checkout, a copy in a wheel) holds every model."""
+    from pathlib import Path
+
+    pkg = Path(energy_sim.__file__).parent / "mjcf"
+    for rel in ("cartesian_axis/scene.xml", "kr210/kr210.xml", "kr210/scene.xml", "cell/cell.xml"):
+        assert (pkg / rel).is_file(), rel
+    meta = tomllib.loads((repo_root / "pyproject.toml").read_text())
+    assert "*/*.xml" in meta["tool"]["setuptools"]["package-data"]["energy_sim.mjcf"]
+    assert energy_sim.mjcf_dir() == (repo_root / "mjcf").resolve()
