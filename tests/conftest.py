@@ -38,3 +38,27 @@ def assert_close(actual, expected, rtol: float, atol: float = 0.0, what: str = "
             f"{what}: actual {a.flat[k]!r} vs expected {e.flat[k]!r} "
             f"(abs err {err.flat[k]:.3e}, allowed {tol.flat[k]:.3e}, rtol={rtol}, atol={atol})"
         )
+
+
+def step_and_check_warnings(model, hold: bool, seconds: float = 1.0, key: int = 0):
+    """Step from keyframe ``key`` (or qpos0); fail on any MuJoCo warning; return the data.
+
+    hold: ctrl = (bias − passive)/gear each step (gravity and balancer held by the motors).
+    """
+    import mujoco
+
+    data = mujoco.MjData(model)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, key)
+    gear = model.actuator_gear[:, 0]
+    dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]
+    for _ in range(round(seconds / model.opt.timestep)):
+        if hold:
+            mujoco.mj_forward(model, data)
+            data.ctrl[:] = (data.qfrc_bias - data.qfrc_passive)[dofs] / gear
+        mujoco.mj_step(model, data)
+    warned = {mujoco.mjtWarning(i).name: data.warning[i].number
+              for i in range(len(data.warning)) if data.warning[i].number}  # fmt: skip
+    assert not warned, f"MuJoCo warnings after {seconds} s: {warned}"
+    assert np.all(np.isfinite(data.qpos))
+    return data

@@ -9,7 +9,7 @@ from itertools import product
 import mujoco
 import numpy as np
 import pytest
-from conftest import REPO, assert_close
+from conftest import REPO, assert_close, step_and_check_warnings
 
 from energy_sim.cell_model import (
     CELL_ARM_POSES_DEG,
@@ -84,16 +84,7 @@ def test_cell_steps_1s_without_warnings_and_without_contacts_at_home(cell, hold)
     mujoco.mj_resetDataKeyframe(cell, data, cell.key("home").id)
     mujoco.mj_forward(cell, data)
     assert data.ncon == 0
-    gear = cell.actuator_gear[:, 0]
-    dofs = cell.jnt_dofadr[cell.actuator_trnid[:, 0]]
-    for _ in range(round(1.0 / cell.opt.timestep)):
-        if hold:
-            mujoco.mj_forward(cell, data)
-            data.ctrl[:] = (data.qfrc_bias - data.qfrc_passive)[dofs] / gear
-        mujoco.mj_step(cell, data)
-    warned = {mujoco.mjtWarning(i).name: data.warning[i].number
-              for i in range(len(data.warning)) if data.warning[i].number}  # fmt: skip
-    assert not warned, f"MuJoCo warnings: {warned}"
+    data = step_and_check_warnings(cell, hold, 1.0, key=cell.key("home").id)
     if hold:
         assert_close(data.qpos, cell.key("home").qpos, rtol=0, atol=1e-3, what="held at home")
 

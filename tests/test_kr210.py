@@ -12,7 +12,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from conftest import REPO, assert_close
+from conftest import REPO, assert_close, step_and_check_warnings
 
 from energy_sim.robot import (
     JOINT_NAMES,
@@ -55,27 +55,6 @@ def derive():
 @pytest.fixture(scope="module")
 def xml_model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(KR210_XML))
-
-
-def step_and_check_warnings(model: mujoco.MjModel, hold: bool, seconds: float = 1.0) -> None:
-    """Step from key 'home' (or qpos0); fail on any MuJoCo warning.
-
-    hold: ctrl = (bias − passive)/gear each step (gravity and balancer held by the motors).
-    """
-    data = mujoco.MjData(model)
-    if model.nkey:
-        mujoco.mj_resetDataKeyframe(model, data, 0)
-    gear = model.actuator_gear[:, 0]
-    dofs = model.jnt_dofadr[model.actuator_trnid[:, 0]]
-    for _ in range(round(seconds / model.opt.timestep)):
-        if hold:
-            mujoco.mj_forward(model, data)
-            data.ctrl[:] = (data.qfrc_bias - data.qfrc_passive)[dofs] / gear
-        mujoco.mj_step(model, data)
-    warned = {mujoco.mjtWarning(i).name: data.warning[i].number
-              for i in range(len(data.warning)) if data.warning[i].number}  # fmt: skip
-    assert not warned, f"MuJoCo warnings after {seconds} s: {warned}"
-    assert np.all(np.isfinite(data.qpos))
 
 
 # --- scenes ------------------------------------------------------------------------------
