@@ -36,6 +36,10 @@ class DataError(EnergySimError):
     """A measured data file (e.g. a process-state log) is malformed."""
 
 
+class OutputError(EnergySimError):
+    """The output folder cannot be written safely."""
+
+
 class DriveError(EnergySimError):
     """The electrical drive chain was fed inconsistent inputs (shapes, steps)."""
 

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from energy_sim.exceptions import EnergySimError
-from energy_sim.output import atomic_output_dir, write_json
+from energy_sim.output import atomic_output_dir, check_output_dir, write_json
 from energy_sim.scenario import Scenario, load_scenario
 
 EXIT_OK = 0
@@ -175,6 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         scenario = load_scenario(args.scenario)
         out_dir = args.out if args.out is not None else Path("runs") / scenario.name
+        out_dir = check_output_dir(out_dir)  # before any work: refuse foreign folders
         report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet)
     except EnergySimError as exc:
         print(f"energy-sim: error: {exc}", file=sys.stderr)

@@ -112,7 +112,7 @@ def cli(repo_root, tmp_path_factory):
 def test_cell_report_files(cli):
     rc, out = cli
     assert rc == 0
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != ".energy_sim_run")
     assert names == sorted([
         "decomposition.png", "durations.png", "energy_signatures.png", "report.txt",
         "results.json", "table2.csv", "table3.csv", "trace_R1_O6.csv", "trace_R2_O6.csv",

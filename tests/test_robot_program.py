@@ -102,7 +102,7 @@ def cli_run(repo_root, tmp_path_factory):
 def test_bundled_program_scenario(cli_run):
     rc, out = cli_run
     assert rc == 0
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != ".energy_sim_run")
     assert names == ["power.png", "report.txt", "results.json", "segments.csv", "states.csv",
                      "trace.csv"]  # fmt: skip
     res = json.loads((out / "results.json").read_text())

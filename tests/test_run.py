@@ -22,7 +22,7 @@ def test_cli_writes_results_and_figures(axis_run):
     rc, out = axis_run
     assert rc == 0
     assert sorted(p.name for p in out.iterdir()) == [
-        "energy_vs_T.png", "energy_vs_t1.png", "report.txt", "results.json",
+        ".energy_sim_run", "energy_vs_T.png", "energy_vs_t1.png", "report.txt", "results.json",
     ]  # fmt: skip
     for png in out.glob("*.png"):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
@@ -80,6 +80,7 @@ def test_failure_during_run_leaves_previous_output(tmp_path, monkeypatch, repo_r
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("old")
+    (out / ".energy_sim_run").write_text("an earlier run")
 
     def boom(*args, **kwargs):
         from energy_sim.exceptions import ModelError
@@ -91,6 +92,28 @@ def test_failure_during_run_leaves_previous_output(tmp_path, monkeypatch, repo_r
     assert rc == 2
     assert [p.name for p in tmp_path.iterdir()] == ["out"], "temporary folder removed"
     assert (out / "keep.txt").read_text() == "old"
+
+
+def test_a_foreign_folder_is_never_replaced(repo_root, tmp_path, capsys):
+    out = tmp_path / "mydata"
+    out.mkdir()
+    (out / "notes.txt").write_text("precious")
+    rc = main([str(repo_root / "scenarios" / "cartesian_axis.yaml"), "--out", str(out), "--quiet"])
+    assert rc == 2
+    assert "folder exists and was not written by energy-sim" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "precious"
+    assert [p.name for p in tmp_path.iterdir()] == ["mydata"]
+
+
+def test_out_dot_and_rerun_into_the_same_folder(repo_root, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    empty = tmp_path / "run"
+    empty.mkdir()
+    monkeypatch.chdir(empty)
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    assert main([scenario, "--out", ".", "--quiet"]) == 0  # an empty folder may be used
+    assert (empty / "results.json").is_file() and (empty / ".energy_sim_run").is_file()
+    assert main([scenario, "--out", ".", "--quiet"]) == 0  # an earlier run is replaced
 
 
 def test_missing_scenario_file(tmp_path, capsys):
