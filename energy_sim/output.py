@@ -10,7 +10,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-
 #: File that marks a folder as an energy_sim run folder (safe to replace).
 RUN_MARKER = ".energy_sim_run"
 
