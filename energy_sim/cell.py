@@ -4,9 +4,12 @@ Meike Sec. IV: robot k runs its program (unchanged part t_o = t_c − t_h),
 then the move home at override β (t_s = t_h/β, Meike (47)), then waits at
 home until the period ends — t_gc + t_t inside β_valid, or t_t after a late
 arrival in the forbidden zone (Meike (48)-(50), :mod:`energy_sim.cell_timing`).
-The brakes stay open through the program (process standstills keep them
-open, Meike IV-B) and for T_b (at least the controller's 0.1 s) after the
-arrival home; then they close and the drives are off until the period ends.
+The brakes stay open through the whole program — Meike's (49)-(50) count
+only the wait at home, and process standstills keep them open (IV-B); a
+``wait`` standstill inside a cell program does not close them either — and
+for T_b (at least the controller's 0.1 s) after the arrival home; then they
+close and the drives are off until the period ends. The robot section's
+``brakes`` is not used here: the strategies set T_b.
 
 E_k(β, T_b) = ∫ P_ac over the period (Meike (2), (42) with the window of the
 Table III numbers, t_gc + t_t). The MuJoCo split of the reference (β = 1)
@@ -22,10 +25,15 @@ import numpy as np
 
 from energy_sim.cell_timing import CellTiming, RobotTiming, brake_durations, effective_brake_delay
 from energy_sim.drive import EnergyLedger, PowerTrace, energy_ledger, simulate_drive
+from energy_sim.drive.dc_bus import DcBusState
 from energy_sim.dynamics import motor_loads
+from energy_sim.exceptions import ParameterError
 from energy_sim.program import ProgramSpec, standstill_nodes
 from energy_sim.robot_program import RobotModel, RobotSpec
 from energy_sim.trajectory import check_override
+
+#: DC-bus state of an idle robot: capacitor charged to U_dc,d, chopper off.
+IDLE_BUS = DcBusState(S_J=0.0, m_J=0.0, gamma_D=0)
 
 
 @dataclass(frozen=True)
@@ -67,11 +75,14 @@ class CellRobot:
         s = self.plan.sample(dt_s, standstill_dt_s=standstill_dt_s)
         self.samples = s
         self.split = self.robot.dynamics.split(s.q, s.qd, s.qdd)
-        self.home_index = len(self.plan.segments) - 1
         tm = self.plan.timings()
-        self.timing = RobotTiming(tm.t_c, tm.t_h)
-        self._pre = (s.segment >= 0) & (s.segment < self.home_index)  # [0, t_o)
-        self._home = s.segment == self.home_index  # [t_o, t_c) at reference instants
+        try:
+            self.timing = RobotTiming(tm.t_c, tm.t_h)
+        except ParameterError as exc:
+            raise ParameterError(f"robot {name}: {exc} (its program needs a move home)") from None
+        in_home_move = np.array([seg.home_move for seg in self.plan.segments] + [False])
+        self._home = in_home_move[s.segment]  # [t_o, t_c) at reference instants
+        self._pre = (s.segment >= 0) & ~self._home  # [0, t_o)
         pre_split = self.split._replace(tau_I=self.split.tau_I[self._pre],
                                         tau_g=self.split.tau_g[self._pre])  # fmt: skip
         self._pre_loads = motor_loads(pre_split, s.qd[self._pre], self.robot.gear, spec.friction)
@@ -91,8 +102,11 @@ class CellRobot:
         home = motor_loads(self._home_split, s.qd[self._home], self.robot.gear,
                            self.robot.spec.friction, beta)  # Meike (37)  # fmt: skip
         t_home = t_o + (s.t[self._home] - t_o) / beta  # q_O(βt) at the reference nodes
-        t_wait = standstill_nodes(t_end_prog, period_end, self.dt_s, self.standstill_dt_s,
-                                  extra=(t_close,))  # fmt: skip
+        if period_end > t_end_prog:
+            t_wait = standstill_nodes(t_end_prog, period_end, self.dt_s, self.standstill_dt_s,
+                                      extra=(t_close,))  # fmt: skip
+        else:  # no wait (t_t = 0 and the program fills the cycle): the arrival ends it
+            t_wait = np.array([t_end_prog])
         t = np.concatenate([s.t[self._pre], t_home, t_wait])
         n_wait = len(t_wait)
         tau = np.concatenate([self._pre_loads.tau_m, home.tau_m,
@@ -100,16 +114,19 @@ class CellRobot:
         omega = np.concatenate([self._pre_loads.omega_m, home.omega_m, np.zeros((n_wait, 6))])
         gamma = (t < t_close - 1e-12).astype(np.int8)  # Meike (35): open until T_b after arrival
         steps = np.diff(t)
-        trace = simulate_drive(self.robot.spec.drive, steps, tau[:-1], omega[:-1], gamma[:-1])
+        # each period starts from the steady state of an idle bus (capacitor at
+        # U_dc,d), not Meike (28)'s U_dc,0: no free capacitor energy per period
+        trace = simulate_drive(self.robot.spec.drive, steps, tau[:-1], omega[:-1], gamma[:-1],
+                               bus_state=IDLE_BUS)  # fmt: skip
         return PeriodRun(
             beta=beta, T_b_s=T_b_s, t_prog_end_s=t_end_prog, t_close_s=t_close,
             period_s=period_end, forbidden=bool(dur.forbidden), trace=trace,
             ledger=energy_ledger(trace), brake_cycles=int(t_close < period_end - 1e-12),
         )  # fmt: skip
 
-    def axis_columns(self, run: PeriodRun, cell: CellTiming, k: int) -> dict[str, np.ndarray]:
+    def axis_columns(self, run: PeriodRun) -> dict[str, np.ndarray]:
         """Per-axis columns of ``run``'s trace rows (q, q̇, q̈, τ parts, motor loads)."""
-        s, beta, t_o = self.samples, run.beta, self.timing.t_o_s
+        s, beta = self.samples, run.beta
         fr, G = self.robot.spec.friction, self.robot.gear
         n_wait = len(run.trace.t) - int(self._pre.sum()) - int(self._home.sum())
         hold = lambda x: np.broadcast_to(x, (n_wait, 6))  # noqa: E731
@@ -128,9 +145,10 @@ class CellRobot:
             "f_Nm": (fr.torque(s.qd[self._pre]), fr.torque(qd_home), zero),
         }
         out = {key: np.concatenate(parts) for key, parts in cols.items()}
-        tau_m = (out["tau_I_Nm"] + out["tau_g_Nm"] + out["f_Nm"]) / G
+        # with the brakes closed they carry the load and the motors are off (34)
+        on = run.trace.gamma_br[:, None].astype(float)
+        tau_m = on * (out["tau_I_Nm"] + out["tau_g_Nm"] + out["f_Nm"]) / G
         out["tau_m_Nm"], out["omega_m_rad_s"] = tau_m, G * out["qd_rad_s"]
-        del t_o, cell, k
         return out
 
 

@@ -46,11 +46,11 @@ def format_tables(study: CellStudy) -> str:
     for r in study.robots:
         lines.append(
             f"{r.name:<6} {r.runs['O1'].E_J / 1e3:>15.1f}"
-            + "".join(f" {r.saving_pct(s):>7.1f}" for s in SAVING_STRATEGIES)
+            + "".join(f" {r.change_pct(s):>7.1f}" for s in SAVING_STRATEGIES)
         )
     lines.append(
         f"{'Cell':<6} {study.cell_energy_J('O1') / 1e3:>15.1f}"
-        + "".join(f" {study.cell_saving_pct(s):>7.1f}" for s in SAVING_STRATEGIES)
+        + "".join(f" {study.cell_change_pct(s):>7.1f}" for s in SAVING_STRATEGIES)
     )
     lines += ["", "Brake switching cycles per year (warranty limit per year in brackets)"]
     for r in study.robots:
@@ -79,7 +79,8 @@ def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
             "beta_opt": {format(T, "g"): r.beta_opt[T].beta for T in BRAKE_DELAYS_S},
             "E_ref_kJ": r.runs["O1"].E_J / 1e3,
             "E_kJ": {s.name: r.runs[s.name].E_J / 1e3 for s in STRATEGIES},
-            "saving_pct": {s: r.saving_pct(s) for s in SAVING_STRATEGIES},
+            "saving_pct": {s: r.saving_pct(s) for s in SAVING_STRATEGIES},  # > 0: saved
+            "change_pct": {s: r.change_pct(s) for s in SAVING_STRATEGIES},  # Table III
             "brake_cycles_per_year": {s.name: r.wear[s.name].cycles_per_year for s in STRATEGIES},
             "brake_limit_exceeded": {s.name: r.wear[s.name].exceeds_limit for s in STRATEGIES},
             "signature": {
@@ -97,6 +98,7 @@ def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
             "E_ref_kJ": study.cell_energy_J("O1") / 1e3,
             "E_kJ": {s.name: study.cell_energy_J(s.name) / 1e3 for s in STRATEGIES},
             "saving_pct": {s: study.cell_saving_pct(s) for s in SAVING_STRATEGIES},
+            "change_pct": {s: study.cell_change_pct(s) for s in SAVING_STRATEGIES},
         },
     }
 
@@ -118,7 +120,7 @@ def write_tables_csv(study: CellStudy, out_dir: Path) -> None:
                 [r.name, r.runs["O1"].E_J / 1e3, *(r.saving_pct(s) for s in SAVING_STRATEGIES)]
             )
         w.writerow(["cell", study.cell_energy_J("O1") / 1e3,
-                    *(study.cell_saving_pct(s) for s in SAVING_STRATEGIES)])  # fmt: skip
+                    *(study.cell_change_pct(s) for s in SAVING_STRATEGIES)])  # fmt: skip
 
 
 def write_figures(study: CellStudy, out_dir: Path) -> list[Path]:

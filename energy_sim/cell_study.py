@@ -38,10 +38,14 @@ class RobotStudy:
     runs: dict[str, PeriodRun] = field(default_factory=dict)  # by strategy name
     wear: dict[str, BrakeWear] = field(default_factory=dict)  # by strategy name
 
-    def saving_pct(self, strategy: str) -> float:
-        """Change of energy against O1 [%] (negative: saved)."""
+    def change_pct(self, strategy: str) -> float:
+        """Change of energy against O1 [%], as in Table III (negative: less energy)."""
         ref = self.runs["O1"].E_J
         return 100.0 * (self.runs[strategy].E_J - ref) / ref
+
+    def saving_pct(self, strategy: str) -> float:
+        """Energy saved against O1 [%] (positive: less energy) = −change."""
+        return -self.change_pct(strategy)
 
 
 @dataclass
@@ -56,9 +60,14 @@ class CellStudy:
     def cell_energy_J(self, strategy: str) -> float:
         return sum(r.runs[strategy].E_J for r in self.robots)
 
-    def cell_saving_pct(self, strategy: str) -> float:
+    def cell_change_pct(self, strategy: str) -> float:
+        """The cell's change of energy against O1 [%] (Table III, negative: saved)."""
         ref = self.cell_energy_J("O1")
         return 100.0 * (self.cell_energy_J(strategy) - ref) / ref
+
+    def cell_saving_pct(self, strategy: str) -> float:
+        """The cell's saving against O1 [%] (positive: saved)."""
+        return -self.cell_change_pct(strategy)
 
 
 def run_cell_study(

@@ -2,18 +2,21 @@
 
 A body-shop program (Meike Sec. IV-A) leaves home, visits process points with
 ``ptp`` moves and ``standstill`` phases (welding, gripping, waiting), and ends
-with the move ``home``, the one move whose override ratio β is free to change
-(Meike (1), (44)-(47)). :class:`ProgramSpec` is the YAML schema; :func:`plan`
-turns it into timed segments of Ruckig moves (:mod:`energy_sim.trajectory`);
+with the move ``home``. The move home — every move after the last standstill,
+as the process-state signals define it — is the part whose override ratio β
+is free to change (Meike (1), (44)-(47)); the home step's ``override`` is its
+β. :class:`ProgramSpec` is the YAML schema; :func:`plan` turns it into timed
+segments of Ruckig moves (:mod:`energy_sim.trajectory`);
 :meth:`ProgramPlan.sample` samples them into arrays with the process-state
 signals of Meike Fig. 6 (APPL_RUN, IN_HOME, STOPPED).
 
 Sampling rule: every segment gets its own uniform grid, so that segment
 boundaries are sample instants (the signals' edges are exact). A segment of
-duration D gets n = ceil(D/dt) steps — except the move home, which is sampled
-at the nodes of its β = 1 reference mapped through t = t'/β (n = ceil(D·β/dt),
-real step ≤ dt/β). Its loads at any β then follow from the reference split by
-arithmetic (Meike (37)), sample for sample.
+duration D gets n = ceil(D/dt) steps — except the moves of the move home, which
+are sampled at the nodes of their β = 1 reference mapped through t = t'/β
+(n = ceil(D·β/dt), real step ≤ dt/β), so that their loads at any β follow
+from the reference split by arithmetic (Meike (37)), sample for sample.
+Zero-length moves (to the pose the robot is at) get no samples.
 """
 
 from __future__ import annotations
@@ -123,6 +126,9 @@ class Segment:
     move: PtpMove | None  # None for standstills
     pose: np.ndarray  # the pose held (standstill) or reached (move), (dof,) [rad]
     standstill_kind: str | None = None
+    #: part of the move home (every move after the last standstill), scaled by ``beta``
+    home_move: bool = False
+    beta: float = 1.0  # the move home's override β (1 outside it)
 
     @property
     def duration_s(self) -> float:
@@ -174,9 +180,18 @@ class ProgramPlan:
 
     def timings(self) -> ProgramTimings:
         """t_c, t_h and the standstill durations from the segment table."""
-        home = self.segments[-1]
         stand = tuple(s.duration_s for s in self.segments if s.kind == "standstill")
-        return ProgramTimings(self.duration_s, home.duration_s, stand)
+        return ProgramTimings(self.duration_s, self.duration_s - self.home_move_start_s, stand)
+
+    @property
+    def home_move_start_s(self) -> float:
+        """Start of the move home, t_o (Meike (46)): the end of the last standstill."""
+        return next(s.t_start for s in self.segments if s.home_move)
+
+    @property
+    def home_override(self) -> float:
+        """The override ratio β of the move home."""
+        return self.segments[-1].beta
 
     def table(self) -> list[dict]:
         """The segment table: start, end, kind, move id (for reports and CSV)."""
@@ -208,11 +223,13 @@ class ProgramPlan:
             )
         parts = []
         for k, seg in enumerate(self.segments):
+            if seg.duration_s <= 0.0:
+                continue  # a ptp to the pose the robot is at: no time, no samples
             if seg.move is None:
                 t = standstill_nodes(seg.t_start, seg.t_end, dt_s, standstill_dt_s)[:-1]
                 n = len(t)
             else:
-                ref = seg.duration_s * seg.override if seg.kind == "home" else seg.duration_s
+                ref = seg.duration_s * seg.beta  # the move home: its β = 1 reference nodes
                 n = max(1, math.ceil(ref / dt_s - 1e-9))
                 t = np.linspace(seg.t_start, seg.t_end, n + 1)[:-1]  # half-open [start, end)
             if seg.move is None:
@@ -256,6 +273,8 @@ def standstill_nodes(
 
     ``extra`` instants inside (t0, t1) become nodes too (e.g. a brake closing).
     """
+    if t1 <= t0:
+        return np.array([t0])
     if coarse_dt_s is None or coarse_dt_s <= dt_s or t1 - t0 <= SETTLE_S:
         n = max(1, math.ceil((t1 - t0) / dt_s - 1e-9))
         nodes = np.linspace(t0, t1, n + 1)
@@ -265,7 +284,7 @@ def standstill_nodes(
         nodes = np.concatenate(
             [np.linspace(t0, t0 + SETTLE_S, n1 + 1)[:-1], np.linspace(t0 + SETTLE_S, t1, n2 + 1)]
         )
-    inside = [x for x in extra if t0 < x < t1 and not np.any(np.isclose(nodes, x, atol=1e-12))]
+    inside = [x for x in extra if t0 < x < t1 and not np.any(np.abs(nodes - x) <= 1e-12)]
     return np.sort(np.concatenate([nodes, inside])) if inside else nodes
 
 
@@ -290,6 +309,9 @@ def plan(
             _check_range(name, pose, np.asarray(joint_ranges_rad))
     home = poses[spec.home_pose]
     beta_home = spec.steps[-1].override if home_override is None else check_override(home_override)
+    # the move home (Meike's t_h): every move after the last standstill, as the
+    # process-state signals define it (last STOPPED falling edge to IN_HOME)
+    tail = 1 + max((i for i, s in enumerate(spec.steps) if s.type == "standstill"), default=-1)
     segments: list[Segment] = []
     t, here, here_name = 0.0, home, spec.home_pose
     home_reference = 0.0
@@ -299,16 +321,16 @@ def plan(
                           t, t + step.duration_s, 1.0, None, here, step.kind)  # fmt: skip
         else:
             target_name = step.to if step.type == "ptp" else spec.home_pose
-            beta = step.override if step.type == "ptp" else beta_home
+            own = step.override if step.type == "ptp" else 1.0
+            beta = beta_home if i >= tail else 1.0
             label = (
                 f"{here_name} -> {target_name}" if step.type == "ptp" else f"home from {here_name}"
             )
-            move = plan_ptp(here, poses[target_name], limits, beta, name=f"steps[{i}] {label}")
-            if step.type == "home":
-                home_reference = move.duration_s * beta
-            seg = Segment(
-                i, step.type, label, t, t + move.duration_s, beta, move, poses[target_name]
-            )
+            move = plan_ptp(here, poses[target_name], limits, own * beta,
+                            name=f"steps[{i}] {label}")  # fmt: skip
+            home_reference += move.duration_s * beta if i >= tail else 0.0
+            seg = Segment(i, step.type, label, t, t + move.duration_s, own * beta, move,
+                          poses[target_name], home_move=i >= tail, beta=beta)  # fmt: skip
             here, here_name = poses[target_name], target_name
         segments.append(seg)
         t = seg.t_end

@@ -34,7 +34,7 @@ def format_report(run: RobotRun, peak_Nm: np.ndarray) -> str:
     duration = float(np.sum(tr.dt)) if np.ndim(tr.dt) else tr.dt * len(tr.t)
     lines = [
         f"Program: t_c = {tm.t_c:.3f} s, last move home t_h = {tm.t_h:.3f} s "
-        f"(override {run.plan.segments[-1].override:g}), t_o = {tm.t_o:.3f} s, "
+        f"(override {run.plan.home_override:g}), t_o = {tm.t_o:.3f} s, "
         f"{len(tm.standstills)} standstills ({sum(tm.standstills):.2f} s)",
         f"Timings from the APPL_RUN/IN_HOME/STOPPED signals: t_c = {run.signal_timings.t_c:.3f} s,"
         f" t_h = {run.signal_timings.t_h:.3f} s",
@@ -75,7 +75,7 @@ def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict
             "t_h": st.t_h,
             "standstills": list(st.standstills),
         },
-        "home_override": run.plan.segments[-1].override,
+        "home_override": run.plan.home_override,
         "energy_J": {attr: getattr(L, attr) for _, attr in (("E_ac", "E_ac_J"), *LEDGER_ROWS)},
         "ledger_residual_J": L.residual_J,
         "mean_P_ac_W": L.E_ac_J
@@ -95,7 +95,9 @@ def write_outputs(run: RobotRun, out_dir: Path) -> None:
     axis_columns = {
         "q_rad": s.q[:n], "qd_rad_s": s.qd[:n], "qdd_rad_s2": s.qdd[:n],
         "tau_I_Nm": run.split.tau_I[:n], "tau_g_Nm": run.split.tau_g[:n],
-        "f_Nm": run.friction_Nm[:n], "tau_m_Nm": run.loads.tau_m[:n],
+        "f_Nm": run.friction_Nm[:n],
+        # brakes closed: they carry the load, the motors are off (Meike (34))
+        "tau_m_Nm": run.loads.tau_m[:n] * run.trace.gamma_br[:, None],
         "omega_m_rad_s": run.loads.omega_m[:n],
     }  # fmt: skip
     write_trace_csv(out_dir / "trace.csv", run.trace, axis_columns)

@@ -75,6 +75,7 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
     )
     from energy_sim.cell_study import BRAKE_DELAYS_S, decomposition, run_cell_study
     from energy_sim.drive import write_trace_csv
+    from energy_sim.exceptions import ScenarioError
 
     spec = scenario.spec
     names = list(spec.robots)
@@ -83,7 +84,10 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
     robots = []
     for name in names:
         r = spec.robots[name]
-        robots.append(CellRobot(name, r.robot, r.program, spec.dt_s, spec.standstill_dt_s))
+        try:
+            robots.append(CellRobot(name, r.robot, r.program, spec.dt_s, spec.standstill_dt_s))
+        except EnergySimError as exc:
+            raise ScenarioError(f"{scenario.path}: robots.{name}.program: {exc}") from None
         bar.set_postfix_str(f"{name}: MuJoCo split of the reference program")
         bar.update()
     cell = Cell(robots, spec.transfer_time_s)
@@ -115,7 +119,7 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
             for strat in spec.traces:
                 run = rs.runs[strat]
                 write_trace_csv(tmp / f"trace_{rs.name}_{strat}.csv", run.trace,
-                                cell.robots[j].axis_columns(run, cell.timing, j))  # fmt: skip
+                                cell.robots[j].axis_columns(run))  # fmt: skip
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
     return report
 

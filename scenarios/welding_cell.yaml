@@ -15,15 +15,26 @@
 #   and the last process standstill (so that the program lasts t_c); the values
 #   below are its output.
 # * Programs (estimates, Meike's are not published): R1 and R3 spot-weld
-#   (servo gun, 154 kg: Meike's validation load), R2 and R4 handle parts
-#   (gripper + part, 210 kg: the rated payload). Spot standstills 1.4-2.0 s
-#   (close, squeeze, weld, open), grip/release 1.0-1.5 s.
+#   (servo gun, 154 kg: Meike's validation load) alternating side and roof
+#   spots, R2 and R4 handle parts (gripper + part, 210 kg: the rated payload)
+#   between pick and place poses. Spot standstills 1.2 s (close, squeeze,
+#   weld, open), grip/release 1.0-1.2 s. The last process points sit at
+#   A1 = 164, 137, -176, -185 deg (behind the robot): the calibration swings A1
+#   until the Ruckig move home lasts t_h, so that move is mostly an A1 swing
+#   with little change of the gravity load. R4's t_h is the longest such a
+#   swing allows (2.369 s instead of 2.41 s); its t_c keeps beta_min = 38 %
+#   exact (usage 0.9116).
 # * Drive (`cell_drive` below, estimates): bigger motors than the generic
 #   KR210-class set (rated 30 N m on A1-A2, k_t 3 N m/A, R 0.2 ohm), inverter
-#   losses from 99 % rated efficiency, 10/8 W brake coils: sized so that the
-#   robot standing at HOME with 154 kg and the brakes open draws 156 W above
-#   the cabinet, inside DESIGN's 140-190 W (Table III). The cabinet's 254 W is
-#   the Skoda measurement (kr210_reference.md §5a, MEAS).
+#   losses from 99 % rated efficiency, 10/8 W brake coils: sized so that a
+#   robot standing at HOME with 154 kg and the brakes open draws 176 W above
+#   the cabinet (coils 54 W, copper 69 W, inverters 50 W, rectifier 3 W),
+#   inside DESIGN's 140-190 W (Table III). The 210 kg robots R2 and R4 draw
+#   ~270 W, above that band. The cabinet's 254 W is the Skoda measurement
+#   (kr210_reference.md §5a, MEAS).
+# * Regeneration: the 2.5 mF bus holds only ~55 J between U_off and U_on, so
+#   most braking energy of the heavy handling robots goes to the brake chopper
+#   (about 19 of R2's 59 kJ per cycle).
 kind: welding_cell
 name: welding_cell
 description: Meike et al. 2014 four-robot spot-welding / handling cell, Tables II-III

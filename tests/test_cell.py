@@ -78,24 +78,65 @@ def test_forbidden_zone_period(cell):
 
 @pytest.mark.parametrize("beta", [1.0, 0.5, 0.2])
 def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
-    """E_k(β) with Meike (37) = re-planning + re-sampling + MuJoCo at β (R3, T_b = 5 s)."""
+    """E_k(β) with Meike (37) = an independent run: Ruckig and MuJoCo again at β (R3, T_b = 5 s).
+
+    The direct run re-plans the program at β, samples it, splits it in MuJoCo,
+    holds the home pose with the motors for T_b after the arrival (its own
+    MuJoCo call), then lets the brakes carry it until t_gc + t_t.
+    """
+    from energy_sim.cell import IDLE_BUS
+    from energy_sim.program import standstill_nodes
+
     k, T_b = 2, 5.0
-    r = cell.robots[k]
-    fast = r.period(beta, T_b, cell.timing, k)
+    r, tm = cell.robots[k], cell.timing
+    fast = r.period(beta, T_b, tm, k)
     p = r.robot.plan(r.program, home_override=beta)
     s = p.sample(r.dt_s, standstill_dt_s=r.standstill_dt_s)
     prog = s.segment >= 0
     split = r.robot.dynamics.split(s.q[prog], s.qd[prog], s.qdd[prog])
     loads = motor_loads(split, s.qd[prog], r.robot.gear, r.robot.spec.friction)
-    n = int(prog.sum())
-    np.testing.assert_allclose(s.t[prog], fast.trace.t[:n], rtol=0, atol=1e-12)
-    hold = np.broadcast_to(r._hold_tau_m, (len(fast.trace.t) + 1 - n, 6))
+    arrival, period = p.duration_s, tm.t_gc_s + tm.t_t_s  # beta >= beta_min: inside beta_valid
+    close = arrival + T_b
+    t_wait = standstill_nodes(arrival, period, r.dt_s, r.standstill_dt_s, extra=(close,))
+    home = r.robot.dynamics.split(s.q[-1:], np.zeros((1, 6)), np.zeros((1, 6)))
+    hold = np.broadcast_to(home.tau_g[0] / r.robot.gear, (len(t_wait), 6))
+    t = np.concatenate([s.t[prog], t_wait])
     tau = np.concatenate([loads.tau_m, hold])
-    omega = np.concatenate([loads.omega_m, np.zeros((len(fast.trace.t) + 1 - n, 6))])
-    t = np.concatenate([fast.trace.t, [fast.period_s]])
-    direct = simulate_drive(r.robot.spec.drive, np.diff(t), tau[:-1], omega[:-1],
-                            fast.trace.gamma_br)  # fmt: skip
+    omega = np.concatenate([loads.omega_m, np.zeros_like(hold)])
+    gamma = (t < close - 1e-12).astype(np.int8)
+    direct = simulate_drive(r.robot.spec.drive, np.diff(t), tau[:-1], omega[:-1], gamma[:-1],
+                            bus_state=IDLE_BUS)  # fmt: skip
     assert energy_ledger(direct).E_ac_J == pytest.approx(fast.E_J, rel=1e-9)
+
+
+def test_trace_motor_columns_follow_the_brakes(cell):
+    """In the written trace τ_m = k_t·I_ph with the drives on, and 0 with the brakes closed."""
+    k = 1
+    run = cell.robots[k].period(0.5, 5.0, cell.timing, k)
+    cols = cell.robots[k].axis_columns(run)
+    kt = np.array([m.k_t_Nm_A for m in cell.robots[k].robot.spec.drive.motors])
+    on = run.trace.gamma_br == 1
+    np.testing.assert_allclose(cols["tau_m_Nm"][on], run.trace.I_ph[on] * kt, rtol=1e-9, atol=1e-9)
+    assert np.all(cols["tau_m_Nm"][~on] == 0.0) and (~on).sum() > 100
+    assert np.all(cols["tau_g_Nm"][~on][:, 1] != 0.0)  # the brakes carry the gravity load
+    G = cell.robots[k].robot.gear
+    recon = (cols["tau_I_Nm"] + cols["tau_g_Nm"] + cols["f_Nm"]) / G
+    np.testing.assert_allclose(cols["tau_m_Nm"][on], recon[on], rtol=1e-12, atol=1e-12)
+
+
+def test_decomposition_parts(cell):
+    """Fig. 5: E_idle is 0 once the brakes close at once; E_br follows the open time."""
+    from energy_sim.cell_study import decomposition
+
+    k = 1
+    betas = np.array([0.3, 0.6, 1.0])
+    d01 = decomposition(cell, k, betas, 0.1)
+    d20 = decomposition(cell, k, betas, 20.0)
+    assert np.all(d01["E_idle"] < d20["E_idle"])
+    P_br = cell.robots[k].robot.spec.drive.P_br_W
+    t_s = cell.robots[k].timing.t_h_s / betas
+    np.testing.assert_allclose(d01["E_br"], P_br * (t_s + 0.1), rtol=1e-6)  # open: move + 0.1 s
+    assert np.all(d01["E_m"] > 0) and np.allclose(d01["E_m"], d20["E_m"], rtol=1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -135,11 +176,12 @@ def test_results_follow_the_paper_structure(cli):
         s = r["saving_pct"]
         for T, b in r["beta_opt"].items():
             assert r["beta_min"] - 1e-12 <= b <= 1.0, (name, T)
-        # savings (negative changes) order as O3 >= O2 >= 0 and O6 >= O5 >= O4 >= 0
-        assert s["O3"] <= s["O2"] + 1e-9 <= 1e-9, (name, s)
-        assert s["O6"] <= s["O5"] + 1e-9 and s["O5"] <= s["O4"] + 1e-9 and s["O4"] <= 1e-9
+        # savings order as O3 >= O2 >= 0 and O6 >= O5 >= O4 >= 0 (acceptance)
+        assert s["O3"] >= s["O2"] - 1e-9 and s["O2"] >= -1e-9, (name, s)
+        assert s["O6"] >= s["O5"] - 1e-9 and s["O5"] >= s["O4"] - 1e-9 and s["O4"] >= -1e-9
+        assert r["change_pct"]["O6"] == pytest.approx(-s["O6"])
         assert 40 <= r["E_ref_kJ"] <= 110  # Table III regime: 53-93 kJ per robot
-    assert -10 < cell["saving_pct"]["O6"] < -1  # single-digit percent (Table III: -7.3 %)
+    assert 1 < cell["saving_pct"]["O6"] < 10  # single-digit percent (Table III: -7.3 %)
     assert cell["E_ref_kJ"] == pytest.approx(sum(r["E_ref_kJ"] for r in robots.values()))
     # beta_opt at T_b = 20 s for R3, R4 is beta_min: the brakes never close, slower is cheaper
     for name in ("R3", "R4"):
@@ -166,3 +208,34 @@ def test_two_local_minima_for_R2_at_20_s(cli):
     b, e = b[valid], e[valid]
     interior = np.flatnonzero((e[1:-1] <= e[:-2]) & (e[1:-1] <= e[2:])) + 1
     assert len(interior) + int(e[0] <= e[1]) >= 2  # two local minima on the grid
+
+
+def test_no_transfer_time(cell):
+    """t_t = 0: the leader has no wait at all; the period is the program."""
+    no_wait = Cell(cell.robots, 0.0)
+    run = cell.robots[0].period(1.0, 20.0, no_wait.timing, 0)
+    assert run.period_s == pytest.approx(no_wait.timing.t_gc_s, abs=1e-9)
+    assert run.ledger.relative_residual < 1e-9 and run.brake_cycles == 0
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d.update(standstill_dt_s=0.0005), "standstill_dt_s = 0.0005 s: must be >= dt_s"),
+        (lambda d: d.update(clearance_m=-1.0), "clearance_m = -1.0 m: must be >= 0"),
+        (lambda d: d["robots"]["R2"]["robot"].update(brakes={"T_b_s": 1.0}),
+         "robots.R2.robot.brakes: not used in a welding cell"),
+        (lambda d: d["robots"]["R3"]["program"].update(steps=[{"type": "home"}]),
+         "robots.R3.program: robot R3: t_c_s = 0.0 s: must be > 0"),
+        (lambda d: d.update(robots={}), "robots: 0 given, the cell needs 1 to 8 robots"),
+    ],
+)  # fmt: skip
+def test_bad_cell_scenarios(repo_root, tmp_path, capsys, edit, message):
+    data = yaml.safe_load((repo_root / "scenarios" / "welding_cell.yaml").read_text())
+    edit(data)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main([str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "out").exists()

@@ -192,3 +192,33 @@ def test_inconsistent_signals(bits, message):
     b = np.array(bits, dtype=bool)
     with pytest.raises(DataError, match=message):
         timings_from_signals(np.arange(len(b)) * 0.1, b[:, 0], b[:, 1], b[:, 2])
+
+
+def test_the_move_home_is_every_move_after_the_last_standstill():
+    """t_h as the signals define it (last STOPPED fall to IN_HOME), and all of it scales."""
+    steps = [
+        {"type": "ptp", "to": "p1"},
+        {"type": "standstill", "duration_s": 1.0},
+        {"type": "ptp", "to": "p2"},  # a via point on the way home
+        {"type": "home"},
+    ]
+    ref = plan(_spec(steps), LIMITS)
+    s = ref.sample(1e-3, hold_until_s=ref.duration_s + 1)
+    sig = timings_from_signals(s.t, s.APPL_RUN, s.IN_HOME, s.STOPPED)
+    assert ref.timings().t_h == pytest.approx(sig.t_h, abs=1e-12)
+    assert ref.timings().t_h == pytest.approx(
+        ref.segments[2].duration_s + ref.segments[3].duration_s
+    )
+    assert [seg.home_move for seg in ref.segments] == [False, False, True, True]
+    slow = plan(_spec(steps), LIMITS, home_override=0.4)
+    assert slow.timings().t_h == pytest.approx(ref.timings().t_h / 0.4, rel=1e-12)
+    assert slow.timings().t_o == pytest.approx(ref.timings().t_o, rel=1e-12)
+
+
+def test_a_move_to_the_current_pose_takes_no_samples():
+    steps = [{"type": "ptp", "to": "p1"}, {"type": "ptp", "to": "p1"},
+             {"type": "standstill", "duration_s": 0.5}, {"type": "home"}]  # fmt: skip
+    p = plan(_spec(steps), LIMITS)
+    assert p.segments[1].duration_s == 0.0
+    s = p.sample(1e-3)
+    assert np.all(np.diff(s.t) > 0) and not np.any(s.segment == 1)

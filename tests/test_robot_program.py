@@ -123,10 +123,13 @@ def test_trace_file_columns(cli_run):
     for name in ("t_s", "P_ac_W", "U_dc_V", "gamma_br", "A2_q_rad", "A2_tau_I_Nm", "A2_tau_g_Nm",
                  "A2_f_Nm", "A2_tau_m_Nm", "A2_omega_m_rad_s", "A6_P_inv_loss_W"):  # fmt: skip
         assert name in cols, name
-    # τ_m = (τ_I + τ_g + f)/G row by row, Meike (5a), to the file's 10 digits
+    # τ_m = (τ_I + τ_g + f)/G row by row, Meike (5a), to the file's 10 digits, while the
+    # drives are on; with the brakes closed the brakes carry the load and τ_m = 0
     G = 235.0
+    on = cols["gamma_br"] == 1
     recon = (cols["A2_tau_I_Nm"] + cols["A2_tau_g_Nm"] + cols["A2_f_Nm"]) / G
-    assert_close(cols["A2_tau_m_Nm"], recon, rtol=1e-8, atol=1e-8, what="(5a) in the file")
+    assert_close(cols["A2_tau_m_Nm"][on], recon[on], rtol=1e-8, atol=1e-8, what="(5a) in the file")
+    assert (~on).sum() > 1000 and np.all(cols["A2_tau_m_Nm"][~on] == 0.0)
 
 
 def test_pose_out_of_range_exits_2(repo_root, tmp_path, capsys):

@@ -99,6 +99,8 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
 def _merge_path(path: str, msg: str) -> str:
     """Turn ``("axis", "R_ohm = -1: ...")`` into ``axis.R_ohm = -1: ...``."""
     head = msg.split(" ", 1)[0]
+    if head.endswith(":") and re.fullmatch(r"[A-Za-z_][\w.\[\]]*", head[:-1]):
+        return f"{path}.{msg}" if path else msg  # "robot.brakes: ..." below ``path``
     if msg.startswith(f"{head} = ") and re.fullmatch(r"[A-Za-z_][\w.\[\]]*", head):
         if path == head or path.endswith(f".{head}"):
             return f"{path[: len(path) - len(head)]}{msg}"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from energy_sim.program import ProgramSpec
 from energy_sim.robot_program import RobotSpec
@@ -19,6 +19,15 @@ class CellRobotSpec(StrictModel):
     base_yaw_deg: float = 0.0
     robot: RobotSpec = RobotSpec()
     program: ProgramSpec
+
+    @model_validator(mode="after")
+    def _no_brakes(self) -> CellRobotSpec:
+        if "brakes" in self.robot.model_fields_set:
+            raise ValueError(
+                "robot.brakes: not used in a welding cell — the strategies O1-O6 set T_b "
+                "(20 s, 5 s, 0.1 s); remove the key"
+            )
+        return self
 
 
 class BrakeWearSpec(StrictModel):
@@ -61,6 +70,20 @@ class WeldingCellScenario(StrictModel):
         if not (math.isfinite(value) and 0 < value <= 0.5):
             raise ValueError(f"{info.field_name} = {value!r} s: must be in (0, 0.5]")
         return value
+
+    @model_validator(mode="after")
+    def _steps_agree(self) -> WeldingCellScenario:
+        if self.standstill_dt_s < self.dt_s:
+            raise ValueError(
+                f"standstill_dt_s = {self.standstill_dt_s!r} s: must be >= dt_s = {self.dt_s!r} s"
+            )
+        if self.dt_s > 0.05:
+            raise ValueError(f"dt_s = {self.dt_s!r} s: must be <= 0.05 s to resolve the moves")
+        if self.clearance_m is not None and not (
+            math.isfinite(self.clearance_m) and self.clearance_m >= 0
+        ):
+            raise ValueError(f"clearance_m = {self.clearance_m!r} m: must be >= 0 (or null)")
+        return self
 
     @field_validator("robots")
     @classmethod
