@@ -91,8 +91,8 @@ class CellRobot:
         # holding at home: the arrival sample (q = home, q̇ = q̈ = 0)
         self._hold_tau_m = self.split.tau_g[-1] / self.robot.gear
 
-    def period(self, beta: float, T_b_s: float, cell: CellTiming, k: int) -> PeriodRun:
-        """Drive chain over one period at override β and brake delay T_b (robot k of ``cell``)."""
+    def period(self, beta: float, T_b_s: float, cell: CellTiming) -> PeriodRun:
+        """Drive chain over one period at override β and brake delay T_b in ``cell``'s timing."""
         beta = check_override(beta, f"{self.name} beta")
         s, t_o = self.samples, self.timing.t_o_s
         dur = brake_durations(self.timing, beta, T_b_s, t_gc_s=cell.t_gc_s, t_t_s=cell.t_t_s)
@@ -161,4 +161,4 @@ class Cell:
 
     def energy(self, k: int, beta: float, T_b_s: float) -> float:
         """E_k(β, T_b) [J] over the period (Meike (2), (42))."""
-        return self.robots[k].period(beta, T_b_s, self.timing, k).E_J
+        return self.robots[k].period(beta, T_b_s, self.timing).E_J

@@ -121,7 +121,7 @@ def run_cell_study(
             total += len(betas)
         for s in STRATEGIES:
             beta = rs.beta_opt[s.T_b_s].beta if s.optimise_beta else 1.0
-            run = robot.period(beta, s.T_b_s, tm, k)
+            run = robot.period(beta, s.T_b_s, tm)
             rs.runs[s.name] = run
             rs.wear[s.name] = brake_wear(run.brake_cycles, run.period_s, production_h_per_year,
                                          limit_cycles=warranty_cycles,
@@ -170,7 +170,7 @@ def decomposition(cell: Cell, k: int, betas: np.ndarray, T_b_s: float) -> dict[s
     robot, t_o = cell.robots[k], cell.robots[k].timing.t_o_s
     out = {"beta": np.asarray(betas, dtype=float), "E_m": [], "E_idle": [], "E_br": []}
     for beta in out["beta"]:
-        run = robot.period(float(beta), T_b_s, cell.timing, k)
+        run = robot.period(float(beta), T_b_s, cell.timing)
         tr = run.trace
         dt = np.broadcast_to(tr.dt, tr.t.shape)
         mel = tr.P_mel.sum(axis=1) * dt

@@ -34,8 +34,8 @@ from energy_sim.scenario import load_scenario
 class NaiveCellRobot(CellRobot):
     """Same period as CellRobot, but Ruckig + sampling + MuJoCo again for every β."""
 
-    def period(self, beta, T_b_s, cell, k):  # same contract as CellRobot.period
-        run = super().period(beta, T_b_s, cell, k)  # for the bookkeeping fields only
+    def period(self, beta, T_b_s, cell):  # same contract as CellRobot.period
+        run = super().period(beta, T_b_s, cell)  # for the bookkeeping fields only
         p = self.robot.plan(self.program, home_override=beta)
         s = p.sample(self.dt_s, standstill_dt_s=self.standstill_dt_s)
         prog = s.segment >= 0

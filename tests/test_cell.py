@@ -48,7 +48,7 @@ def test_calibrated_to_table_ii(cell):
 
 def test_period_ledger_and_grid_power(cell):
     for k in range(4):
-        run = cell.robots[k].period(1.0, 20.0, cell.timing, k)
+        run = cell.robots[k].period(1.0, 20.0, cell.timing)
         assert run.ledger.relative_residual < 1e-9
         assert np.all(run.trace.P_ac >= 0)
         assert run.period_s == pytest.approx(cell.timing.t_gc_s + cell.timing.t_t_s, abs=1e-9)
@@ -58,7 +58,7 @@ def test_period_ledger_and_grid_power(cell):
 def test_brakes_close_T_b_after_arrival_and_drives_go_off(cell):
     k = 1  # R2 waits 28.7 s at home
     for T_b in (20.0, 5.0, 0.1, 0.0):
-        run = cell.robots[k].period(1.0, T_b, cell.timing, k)
+        run = cell.robots[k].period(1.0, T_b, cell.timing)
         closed = run.trace.t[run.trace.gamma_br == 0]
         assert closed.min() == pytest.approx(run.t_prog_end_s + max(T_b, 0.1), abs=1e-9)
         assert run.brake_cycles == 1
@@ -69,7 +69,7 @@ def test_brakes_close_T_b_after_arrival_and_drives_go_off(cell):
 def test_forbidden_zone_period(cell):
     k, tm = 2, cell.timing
     beta = 0.5 * tm.beta_min[k]
-    run = cell.robots[k].period(beta, 20.0, tm, k)
+    run = cell.robots[k].period(beta, 20.0, tm)
     t_s = cell.robots[k].timing.t_h_s / beta
     assert run.forbidden
     assert run.period_s == pytest.approx(cell.robots[k].timing.t_o_s + t_s + tm.t_t_s, abs=1e-9)
@@ -89,7 +89,7 @@ def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
 
     k, T_b = 2, 5.0
     r, tm = cell.robots[k], cell.timing
-    fast = r.period(beta, T_b, tm, k)
+    fast = r.period(beta, T_b, tm)
     p = r.robot.plan(r.program, home_override=beta)
     s = p.sample(r.dt_s, standstill_dt_s=r.standstill_dt_s)
     prog = s.segment >= 0
@@ -112,7 +112,7 @@ def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
 def test_trace_motor_columns_follow_the_brakes(cell):
     """In the written trace τ_m = k_t·I_ph with the drives on, and 0 with the brakes closed."""
     k = 1
-    run = cell.robots[k].period(0.5, 5.0, cell.timing, k)
+    run = cell.robots[k].period(0.5, 5.0, cell.timing)
     cols = cell.robots[k].axis_columns(run)
     kt = np.array([m.k_t_Nm_A for m in cell.robots[k].robot.spec.drive.motors])
     on = run.trace.gamma_br == 1
@@ -213,7 +213,7 @@ def test_two_local_minima_for_R2_at_20_s(cli):
 def test_no_transfer_time(cell):
     """t_t = 0: the leader has no wait at all; the period is the program."""
     no_wait = Cell(cell.robots, 0.0)
-    run = cell.robots[0].period(1.0, 20.0, no_wait.timing, 0)
+    run = cell.robots[0].period(1.0, 20.0, no_wait.timing)
     assert run.period_s == pytest.approx(no_wait.timing.t_gc_s, abs=1e-9)
     assert run.ledger.relative_residual < 1e-9 and run.brake_cycles == 0
 
