@@ -90,26 +90,10 @@ def run_cell_study(
     tasks = [(k, T_b) for k in range(len(cell.robots)) for T_b in BRAKE_DELAYS_S]
     args = [(k, T_b, grid_step, forbidden_points) for k, T_b in tasks]
     results: dict[tuple[int, float], tuple[BetaOptimum, np.ndarray, np.ndarray]] = {}
-    if workers > 1 and len(tasks) > 1:
-        import multiprocessing
-
-        global _CELL
-        _CELL = cell  # inherited by the forked workers, not pickled
-        try:
-            with multiprocessing.get_context("fork").Pool(workers) as pool:
-                for (k, T_b), res in zip(tasks, pool.imap(_search_task, args), strict=True):
-                    results[(k, T_b)] = res
-                    if progress:
-                        progress(f"{cell.robots[k].name} T_b = {T_b:g} s: "
-                                 f"beta_opt = {100 * res[0].beta:.1f} %")  # fmt: skip
-        finally:
-            _CELL = None
-    else:
-        for (k, T_b), a in zip(tasks, args, strict=True):
-            results[(k, T_b)] = _search(cell, *a)
-            if progress:
-                progress(f"{cell.robots[k].name} T_b = {T_b:g} s: "
-                         f"beta_opt = {100 * results[(k, T_b)][0].beta:.1f} %")  # fmt: skip
+    for (k, T_b), res in zip(tasks, _searches(cell, args, workers), strict=True):
+        results[(k, T_b)] = res
+        if progress:
+            progress(f"{cell.robots[k].name} T_b = {T_b:g} s: beta_opt = {100 * res[0].beta:.1f} %")
     robots, total = [], 0
     for k, robot in enumerate(cell.robots):
         rs = RobotStudy(robot.name, tm.usage[k], tm.beta_min[k], robot.timing.t_c_s,
@@ -131,6 +115,23 @@ def run_cell_study(
 
 
 _CELL: Cell | None = None
+
+
+def _searches(cell: Cell, args: list[tuple], workers: int):
+    """The β searches in order, in this process or in forked workers."""
+    if workers <= 1 or len(args) <= 1:
+        for a in args:
+            yield _search(cell, *a)
+        return
+    import multiprocessing
+
+    global _CELL
+    _CELL = cell  # inherited by the forked workers, not pickled
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            yield from pool.imap(_search_task, args)
+    finally:
+        _CELL = None
 
 
 def _search_task(args: tuple) -> tuple[BetaOptimum, np.ndarray, np.ndarray]:

@@ -239,3 +239,16 @@ def test_bad_cell_scenarios(repo_root, tmp_path, capsys, edit, message):
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "out").exists()
+
+
+def test_forked_workers_give_the_same_study(cell):
+    from energy_sim.cell_study import run_cell_study
+
+    sub = Cell([cell.robots[0], cell.robots[3]], cell.timing.t_t_s)
+    one = run_cell_study(sub, 0.04, workers=1)
+    two = run_cell_study(sub, 0.04, workers=2)
+    for a, b in zip(one.robots, two.robots, strict=True):
+        assert {s: r.E_J for s, r in a.runs.items()} == {s: r.E_J for s, r in b.runs.items()}
+        assert {T: o.beta for T, o in a.beta_opt.items()} == {
+            T: o.beta for T, o in b.beta_opt.items()
+        }
