@@ -48,7 +48,12 @@ def timings_from_signals(
     STOPPED: np.ndarray,
     source: str = "signals",
 ) -> ProgramTimings:
-    """t_c, t_h and standstills of the first complete program run in the signals."""
+    """t_c, t_h and standstills of the first program run in the signals.
+
+    A run already active at the first sample is taken to start there (a
+    simulated program starts at t = 0); a measured log should begin before
+    the program starts, with APPL_RUN = 0.
+    """
     t = np.asarray(t, dtype=float)
     run, home, stop = (np.asarray(x, dtype=bool) for x in (APPL_RUN, IN_HOME, STOPPED))
     if np.any(home & ~stop):
