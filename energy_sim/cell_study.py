@@ -19,6 +19,11 @@ import numpy as np
 from energy_sim.cell import Cell, PeriodRun
 from energy_sim.cell_timing import STRATEGIES, BetaOptimum, BrakeWear, brake_wear, find_beta_opt
 
+#: The β_opt search refines this many of the coarse grid's lowest local minima,
+#: each on a 0.5 % grid first (Meike (51) "to a resolution of 0.5 % or better").
+CANDIDATES = 3
+FINE_RESOLUTION = 0.005
+
 #: Brake delays [s] of the strategies, in the order of Table II's columns.
 BRAKE_DELAYS_S: tuple[float, ...] = tuple(dict.fromkeys(s.T_b_s for s in STRATEGIES))
 
@@ -151,8 +156,9 @@ def _search(
 
     beta_min = cell.timing.beta_min[k]
     opt = find_beta_opt(
-        energy, beta_min, grid_step, breakpoints=cell.timing.brake_breakpoints(k, T_b)
-    )
+        energy, beta_min, grid_step, breakpoints=cell.timing.brake_breakpoints(k, T_b),
+        candidates=CANDIDATES, fine_resolution=FINE_RESOLUTION,
+    )  # fmt: skip
     lo = max(0.5 * beta_min, 0.02)
     for b in np.linspace(lo, beta_min, forbidden_points, endpoint=False):
         energy(float(b))

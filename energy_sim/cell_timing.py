@@ -309,6 +309,8 @@ def find_beta_opt(
     *,
     breakpoints: Sequence[float] = (),
     vectorized: bool = False,
+    candidates: int = 1,
+    fine_resolution: float | None = None,
 ) -> BetaOptimum:
     """Global minimiser of E(β) over [β_min, 1], Meike (51).
 
@@ -316,7 +318,10 @@ def find_beta_opt(
     included) plus the ``breakpoints`` inside [β_min, 1] (kinks of E, e.g.
     :meth:`CellTiming.brake_breakpoints`; others are ignored); the best grid
     point's bracket is then refined with bounded Brent (xatol = resolution/100),
-    keeping the better of grid point and refinement. Any minimum whose basin is
+    keeping the better of grid point and refinement. With ``candidates`` > 1 the
+    lowest local minima of the grid are refined likewise, each first on a grid
+    of ``fine_resolution`` over its bracket (so every candidate basin is seen
+    at that resolution), and the best of them wins. Any minimum whose basin is
     wider than the grid spacing is found. ``vectorized``: E takes the grid array.
     """
     beta_min = check_override(beta_min, "beta_min")
@@ -348,13 +353,36 @@ def find_beta_opt(
     i = int(np.argmin(values))
     best = BetaOptimum(float(grid[i]), float(values[i]), 0)
     if grid.size > 1:
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        res = minimize_scalar(
-            E, bounds=(lo, hi), method="bounded", options={"xatol": resolution / 100}
-        )
-        if res.fun < best.energy_J:
-            best = BetaOptimum(float(res.x), float(res.fun), 0)
+        if candidates < 1:
+            raise ParameterError(f"candidates = {candidates!r}: must be >= 1")
+        step = resolution if fine_resolution is None else check_positive(
+            "fine_resolution", fine_resolution
+        )  # fmt: skip
+        for c in _local_minima(values)[:candidates]:
+            lo, hi = float(grid[max(c - 1, 0)]), float(grid[min(c + 1, grid.size - 1)])
+            if fine_resolution is not None and fine_resolution < resolution:
+                # a finer grid over the candidate's bracket, then its best point's bracket
+                fine = np.linspace(lo, hi, math.ceil((hi - lo) / fine_resolution - 1e-9) + 1)
+                fine_values = np.array([E(float(b)) for b in fine])
+                j = int(np.argmin(fine_values))
+                if fine_values[j] < best.energy_J:
+                    best = BetaOptimum(float(fine[j]), float(fine_values[j]), 0)
+                lo, hi = float(fine[max(j - 1, 0)]), float(fine[min(j + 1, fine.size - 1)])
+            res = minimize_scalar(E, bounds=(lo, hi), method="bounded",
+                                  options={"xatol": step / 100})  # fmt: skip
+            if res.fun < best.energy_J:
+                best = BetaOptimum(float(res.x), float(res.fun), 0)
     return best._replace(evaluations=evaluations)
+
+
+def _local_minima(values: NDArray) -> list[int]:
+    """Indices of the grid's local minima (ends included), lowest first."""
+    n = values.size
+    idx = [
+        i for i in range(n)
+        if (i == 0 or values[i] <= values[i - 1]) and (i == n - 1 or values[i] <= values[i + 1])
+    ]  # fmt: skip
+    return sorted(idx, key=lambda i: values[i])
 
 
 def _finite_energy(beta: float, value: object) -> float:

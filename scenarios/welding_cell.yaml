@@ -42,7 +42,7 @@ description: Meike et al. 2014 four-robot spot-welding / handling cell, Tables I
 transfer_time_s: 6.0          # t_t, car body transfer (Table III: 5.98 s)
 dt_s: 1.0e-3                  # moves sampled at 1 ms
 standstill_dt_s: 0.05         # standstills: 0.2 s at 1 ms, then 50 ms (loads constant)
-beta_grid_step: 0.02          # beta grid of the beta_opt search; Brent refines to 0.02 %
+beta_grid_step: 0.02          # coarse beta grid; its 3 best minima: 0.5 % grid, then Brent
 workers: 1                    # processes for the beta searches (2 gain only ~10 % here)
 brake_wear:
   production_hours_per_year: 5000.0   # estimate: two shifts, 250 days

@@ -376,3 +376,17 @@ def test_brake_wear_by_hand():
 def test_brake_wear_invalid(args, field):
     with pytest.raises(ParameterError, match="^" + field.replace(".", r"\.")):
         brake_wear(*args)
+
+
+def test_find_beta_opt_refines_several_candidate_basins():
+    """A narrow, deeper basin the coarse grid undersamples wins only with candidates > 1."""
+
+    def f(b: float) -> float:  # wide basin: 0.010 at 0.30; narrow basin: 0 at 0.72
+        return min(2 * (b - 0.3) ** 2 + 0.010, 40 * (b - 0.72) ** 2)
+
+    one = find_beta_opt(f, 0.1, 0.05)  # grid nodes 0.70, 0.75 read 0.016, 0.036 > 0.010
+    assert one.beta == pytest.approx(0.3, abs=1e-3) and one.energy_J == pytest.approx(0.010)
+    two = find_beta_opt(f, 0.1, 0.05, candidates=2, fine_resolution=0.005)
+    assert two.beta == pytest.approx(0.72, abs=1e-4) and two.energy_J < 1e-7
+    with pytest.raises(ParameterError, match="candidates = 0"):
+        find_beta_opt(f, 0.1, 0.05, candidates=0)
