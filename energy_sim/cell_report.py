@@ -52,13 +52,14 @@ def format_tables(study: CellStudy) -> str:
         f"{'Cell':<6} {study.cell_energy_J('O1') / 1e3:>15.1f}"
         + "".join(f" {study.cell_change_pct(s):>7.1f}" for s in SAVING_STRATEGIES)
     )
-    lines += ["", "Brake switching cycles per year (warranty limit per year in brackets)"]
+    lines += ["", "Brake switching cycles per production cycle / per year "
+              "(warranty limit per year in brackets)"]  # fmt: skip
     for r in study.robots:
         cells = []
         for s in STRATEGIES:
             w = r.wear[s.name]
             flag = " !" if w.exceeds_limit else ""
-            cells.append(f"{s.name} {w.cycles_per_year:>8.0f}{flag}")
+            cells.append(f"{s.name} {r.runs[s.name].brake_cycles}/{w.cycles_per_year:>6.0f}{flag}")
         allowed = r.wear["O1"].allowed_cycles_per_year
         lines.append(f"{r.name:<6} " + "  ".join(cells) + f"  [{allowed:.0f}]")
     if any(w.exceeds_limit for r in study.robots for w in r.wear.values()):
@@ -81,6 +82,7 @@ def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
             "E_kJ": {s.name: r.runs[s.name].E_J / 1e3 for s in STRATEGIES},
             "saving_pct": {s: r.saving_pct(s) for s in SAVING_STRATEGIES},  # > 0: saved
             "change_pct": {s: r.change_pct(s) for s in SAVING_STRATEGIES},  # Table III
+            "brake_cycles_per_cycle": {s.name: r.runs[s.name].brake_cycles for s in STRATEGIES},
             "brake_cycles_per_year": {s.name: r.wear[s.name].cycles_per_year for s in STRATEGIES},
             "brake_limit_exceeded": {s.name: r.wear[s.name].exceeds_limit for s in STRATEGIES},
             "signature": {
