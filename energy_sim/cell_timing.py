@@ -326,6 +326,10 @@ def find_beta_opt(
     """
     beta_min = check_override(beta_min, "beta_min")
     check_positive("resolution", resolution)
+    if candidates < 1:
+        raise ParameterError(f"candidates = {candidates!r}: must be >= 1")
+    if fine_resolution is not None:
+        check_positive("fine_resolution", fine_resolution)
     if resolution > 1:
         raise ParameterError(f"resolution = {resolution!r}: must be in (0, 1] (β units)")
     evaluations = 0
@@ -353,11 +357,7 @@ def find_beta_opt(
     i = int(np.argmin(values))
     best = BetaOptimum(float(grid[i]), float(values[i]), 0)
     if grid.size > 1:
-        if candidates < 1:
-            raise ParameterError(f"candidates = {candidates!r}: must be >= 1")
-        step = resolution if fine_resolution is None else check_positive(
-            "fine_resolution", fine_resolution
-        )  # fmt: skip
+        step = resolution if fine_resolution is None else min(resolution, fine_resolution)
         for c in _local_minima(values)[:candidates]:
             lo, hi = float(grid[max(c - 1, 0)]), float(grid[min(c + 1, grid.size - 1)])
             if fine_resolution is not None and fine_resolution < resolution:
@@ -376,12 +376,18 @@ def find_beta_opt(
 
 
 def _local_minima(values: NDArray) -> list[int]:
-    """Indices of the grid's local minima (ends included), lowest first."""
+    """Indices of the grid's local minima (ends included), lowest first.
+
+    A flat run of equal values counts once (its first point), so a plateau
+    cannot fill every candidate slot.
+    """
     n = values.size
     idx = [
         i for i in range(n)
-        if (i == 0 or values[i] <= values[i - 1]) and (i == n - 1 or values[i] <= values[i + 1])
+        if (i == 0 or values[i] < values[i - 1]) and (i == n - 1 or values[i] <= values[i + 1])
     ]  # fmt: skip
+    if not idx:  # constant: the first point
+        idx = [0]
     return sorted(idx, key=lambda i: values[i])
 
 

@@ -1,8 +1,15 @@
-"""Atomic output folders: a run writes everything or nothing."""
+"""Output folders: a run writes everything or nothing, and never deletes foreign files.
+
+A run folder holds a marker file listing what the run wrote. A later run may
+replace exactly those entries; a folder holding anything else is refused
+(exit status 2), so ``--out .`` or ``--out`` onto a folder with the user's
+own files cannot delete them.
+"""
 
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -10,61 +17,146 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-#: File that marks a folder as an energy_sim run folder (safe to replace).
+from energy_sim.exceptions import OutputError
+
+#: File that marks a folder as an energy_sim run folder and lists its outputs.
 RUN_MARKER = ".energy_sim_run"
+_TMP_PREFIX = ".energy_sim_tmp."
+_OLD_PREFIX = ".energy_sim_old."
+
+
+def _manifest(target: Path) -> set[str]:
+    """Names an earlier run wrote into ``target`` (empty set: no marker)."""
+    marker = target / RUN_MARKER
+    if not marker.is_file():
+        return set()
+    lines = marker.read_text(encoding="utf-8").splitlines()
+    return {ln.strip() for ln in lines[1:] if ln.strip() and "/" not in ln}
 
 
 def check_output_dir(target: Path) -> Path:
     """The absolute output folder, if writing it cannot destroy foreign files.
 
-    A run replaces ``target`` whole; that is allowed only if it does not exist,
-    is empty, or holds the marker of an earlier energy_sim run. Raises
-    :class:`~energy_sim.exceptions.OutputError` otherwise.
+    Allowed: a folder that does not exist, an empty one, or an earlier run's
+    folder holding nothing but what that run wrote (its marker's list).
+    Raises :class:`OutputError` otherwise.
     """
-    from energy_sim.exceptions import OutputError
-
     target = Path(target).expanduser().resolve()
-    if target.exists():
-        if not target.is_dir():
-            raise OutputError(f"--out {target}: exists and is not a folder")
-        if any(target.iterdir()) and not (target / RUN_MARKER).is_file():
-            raise OutputError(
-                f"--out {target}: folder exists and was not written by energy-sim "
-                f"(no {RUN_MARKER}); refusing to replace it — choose a new or empty folder"
-            )
     if target.parent == target:
         raise OutputError(f"--out {target}: cannot write a run into the file-system root")
+    if not target.exists():
+        return target
+    if not target.is_dir():
+        raise OutputError(f"--out {target}: exists and is not a folder")
+    # our own temporary folders (of this run, or left by a killed one) do not count
+    entries = {
+        p.name for p in target.iterdir() if not p.name.startswith((_TMP_PREFIX, _OLD_PREFIX))
+    }
+    if not entries:
+        return target
+    if RUN_MARKER not in entries:
+        raise OutputError(
+            f"--out {target}: folder exists and was not written by energy-sim "
+            f"(no {RUN_MARKER}); refusing to replace it — choose a new or empty folder"
+        )
+    foreign = sorted(entries - _manifest(target) - {RUN_MARKER})
+    if foreign:
+        shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+        raise OutputError(
+            f"--out {target}: folder holds files energy-sim did not write ({shown}); "
+            "refusing to replace it — move them or choose another folder"
+        )
     return target
 
 
 @contextmanager
 def atomic_output_dir(target: Path) -> Iterator[Path]:
-    """Yield a fresh temporary folder beside ``target``; on success it replaces it.
+    """Yield a fresh temporary folder; on success its files become ``target``'s.
 
-    If the body raises, the temporary folder is removed and ``target`` is left
-    as it was, so a failed run leaves no half-written output. ``target`` is
-    checked with :func:`check_output_dir` first; the new folder gets the marker.
+    The temporary folder lies inside ``target`` if it exists (same file
+    system, also for a mount point), else beside it. On success an earlier
+    run's entries are moved aside, the new ones moved in and the old ones
+    deleted; on any failure the earlier run is restored and nothing new stays.
     """
     target = check_output_dir(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    existed = target.exists()
+    created: list[Path] = []
+    try:
+        if not existed:
+            for parent in reversed(target.parents):
+                if not parent.exists():
+                    parent.mkdir()
+                    created.append(parent)
+        tmp = Path(tempfile.mkdtemp(prefix=_TMP_PREFIX, dir=target if existed else target.parent))
+    except OSError as exc:
+        _remove_dirs(created)
+        raise OutputError(f"--out {target}: cannot create the output folder ({exc})") from None
     try:
         tmp.chmod(0o777 & ~_umask())  # mkdtemp makes 0700; users share run folders
-        (tmp / RUN_MARKER).write_text("energy_sim run folder\n", encoding="utf-8")
         yield tmp
-        if target.exists():
-            # an empty folder or an earlier run (check_output_dir): its contents
-            # are replaced, the folder itself stays (it may be the working dir)
-            for entry in target.iterdir():
-                shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
-            for entry in tmp.iterdir():
-                entry.rename(target / entry.name)
-            tmp.rmdir()
+        names = sorted(p.name for p in tmp.iterdir())
+        _write_marker(tmp, names)
+        if existed:
+            _swap_into(target, tmp, names)
         else:
             tmp.rename(target)
+    except OSError as exc:
+        _remove(tmp)
+        _remove_dirs(created)
+        raise OutputError(f"--out {target}: writing the outputs failed ({exc})") from None
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        _remove(tmp)
+        _remove_dirs(created)
         raise
+
+
+def _swap_into(target: Path, tmp: Path, names: list[str]) -> None:
+    """Replace the earlier run's entries in ``target`` by ``tmp``'s, restorably."""
+    check_output_dir(target)  # again: nothing foreign appeared while we computed
+    old = Path(tempfile.mkdtemp(prefix=_OLD_PREFIX, dir=target))
+    moved_old: list[str] = []
+    moved_new: list[str] = []
+    try:
+        for name in sorted(_manifest(target) | {RUN_MARKER}):
+            if (target / name).exists() or (target / name).is_symlink():
+                os.replace(target / name, old / name)
+                moved_old.append(name)
+        for name in [*names, RUN_MARKER]:
+            os.replace(tmp / name, target / name)
+            moved_new.append(name)
+    except BaseException:
+        for name in moved_new:
+            _remove(target / name)
+        for name in moved_old:
+            os.replace(old / name, target / name)
+        _remove(old)
+        raise
+    _remove(old)
+    _remove(tmp)
+
+
+def _write_marker(folder: Path, names: list[str]) -> None:
+    lines = ["energy_sim run folder; a later run replaces exactly these entries:", *names]
+    (folder / RUN_MARKER).write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _remove(path: Path) -> None:
+    """Delete a file, a link (never its target) or a folder tree; ignore what is gone."""
+    try:
+        if path.is_symlink() or path.is_file():
+            path.unlink()
+        elif path.is_dir():
+            shutil.rmtree(path)
+    except FileNotFoundError:
+        pass
+
+
+def _remove_dirs(created: list[Path]) -> None:
+    for d in reversed(created):
+        try:
+            d.rmdir()
+        except OSError:
+            pass
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
@@ -79,8 +171,6 @@ def atomic_file(path: Path, newline: str | None = None) -> Iterator[Any]:
     The temporary file gets the usual permissions (0666 less the umask), not
     mkstemp's 0600, since users read these files.
     """
-    import os
-
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -96,8 +186,6 @@ def atomic_file(path: Path, newline: str | None = None) -> Iterator[Any]:
 
 
 def _umask() -> int:
-    import os
-
     mask = os.umask(0)
     os.umask(mask)
     return mask

@@ -76,20 +76,15 @@ def test_forbidden_zone_period(cell):
     assert run.period_s > tm.t_gc_s + tm.t_t_s
 
 
-@pytest.mark.parametrize("beta", [1.0, 0.5, 0.2])
-def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
-    """E_k(β) with Meike (37) = an independent run: Ruckig and MuJoCo again at β (R3, T_b = 5 s).
+def _direct_energy(r, tm, beta: float, T_b: float) -> float:
+    """An independent run: re-plan at β with Ruckig, sample, split in MuJoCo, hold home.
 
-    The direct run re-plans the program at β, samples it, splits it in MuJoCo,
-    holds the home pose with the motors for T_b after the arrival (its own
-    MuJoCo call), then lets the brakes carry it until t_gc + t_t.
+    The motors hold the home pose (its own MuJoCo call) for T_b after the
+    arrival, then the brakes carry it until t_gc + t_t.
     """
     from energy_sim.cell import IDLE_BUS
     from energy_sim.program import standstill_nodes
 
-    k, T_b = 2, 5.0
-    r, tm = cell.robots[k], cell.timing
-    fast = r.period(beta, T_b, tm)
     p = r.robot.plan(r.program, home_override=beta)
     s = p.sample(r.dt_s, standstill_dt_s=r.standstill_dt_s)
     prog = s.segment >= 0
@@ -106,7 +101,36 @@ def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
     gamma = (t < close - 1e-12).astype(np.int8)
     direct = simulate_drive(r.robot.spec.drive, np.diff(t), tau[:-1], omega[:-1], gamma[:-1],
                             bus_state=IDLE_BUS)  # fmt: skip
-    assert energy_ledger(direct).E_ac_J == pytest.approx(fast.E_J, rel=1e-9)
+    return energy_ledger(direct).E_ac_J
+
+
+@pytest.mark.parametrize("beta", [1.0, 0.5, 0.2])
+def test_energy_from_the_beta_identity_equals_recomputation(cell, beta):
+    """E_k(β) with Meike (37) = an independent run with Ruckig and MuJoCo again (R3, T_b = 5 s)."""
+    r, tm = cell.robots[2], cell.timing
+    assert r.period(beta, 5.0, tm).E_J == pytest.approx(_direct_energy(r, tm, beta, 5.0), rel=1e-9)
+
+
+def test_a_move_home_of_several_moves_with_own_overrides(spec, cell):
+    """Via points after the last standstill belong to the move home and all scale by β."""
+    r2 = spec.robots["R2"]
+    prog = r2.program.model_dump()
+    prog["poses_deg"]["via"] = [90.0, -70.0, 100.0, 0.0, -40.0, 45.0]
+    prog["poses_deg"]["via2"] = [40.0, -80.0, 95.0, 0.0, -20.0, 0.0]
+    prog["steps"][-1:] = [
+        {"type": "ptp", "to": "via", "override": 0.5},
+        {"type": "ptp", "to": "via"},  # zero-length
+        {"type": "ptp", "to": "via2", "override": 0.8},
+        {"type": "home"},
+    ]
+    robot = CellRobot("R2", r2.robot, type(r2.program).model_validate(prog), spec.dt_s,
+                      spec.standstill_dt_s)  # fmt: skip
+    assert [s.home_move for s in robot.plan.segments][-4:] == [True] * 4
+    assert robot.plan.segments[-4].override == 0.5 and robot.plan.segments[-2].override == 0.8
+    sub = Cell([cell.robots[0], robot], spec.transfer_time_s)  # R1 keeps t_gc
+    for beta in (1.0, 0.6):
+        fast = robot.period(beta, 5.0, sub.timing).E_J
+        assert fast == pytest.approx(_direct_energy(robot, sub.timing, beta, 5.0), rel=1e-9)
 
 
 def test_trace_motor_columns_follow_the_brakes(cell):
@@ -125,7 +149,7 @@ def test_trace_motor_columns_follow_the_brakes(cell):
 
 
 def test_decomposition_parts(cell):
-    """Fig. 5: E_idle is 0 once the brakes close at once; E_br follows the open time."""
+    """Fig. 5: E_idle is T_min's worth of holding at dynamic release; E_br = P_br·open time."""
     from energy_sim.cell_study import decomposition
 
     k = 1
@@ -133,6 +157,9 @@ def test_decomposition_parts(cell):
     d01 = decomposition(cell, k, betas, 0.1)
     d20 = decomposition(cell, k, betas, 20.0)
     assert np.all(d01["E_idle"] < d20["E_idle"])
+    # brakes open 0.1 s after the arrival, whatever β: the same holding energy each time
+    np.testing.assert_allclose(d01["E_idle"], d01["E_idle"][0], rtol=1e-6)
+    assert 0 < d01["E_idle"][0] < 0.02 * d20["E_idle"].min()
     P_br = cell.robots[k].robot.spec.drive.P_br_W
     t_s = cell.robots[k].timing.t_h_s / betas
     np.testing.assert_allclose(d01["E_br"], P_br * (t_s + 0.1), rtol=1e-6)  # open: move + 0.1 s

@@ -390,3 +390,11 @@ def test_find_beta_opt_refines_several_candidate_basins():
     assert two.beta == pytest.approx(0.72, abs=1e-4) and two.energy_J < 1e-7
     with pytest.raises(ParameterError, match="candidates = 0"):
         find_beta_opt(f, 0.1, 0.05, candidates=0)
+    with pytest.raises(ParameterError, match="fine_resolution"):
+        find_beta_opt(lambda b: b, 1.0, candidates=1, fine_resolution=-1.0)
+
+    def plateau(b: float) -> float:  # a flat stretch must not take every candidate slot
+        return min(max(0.010, 2 * (b - 0.4) ** 2 - 0.02 + 0.010), 40 * (b - 0.72) ** 2)
+
+    opt = find_beta_opt(plateau, 0.1, 0.05, candidates=2, fine_resolution=0.005)
+    assert opt.beta == pytest.approx(0.72, abs=1e-4)

@@ -80,7 +80,7 @@ def test_failure_during_run_leaves_previous_output(tmp_path, monkeypatch, repo_r
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("old")
-    (out / ".energy_sim_run").write_text("an earlier run")
+    (out / ".energy_sim_run").write_text("an earlier run wrote:\nkeep.txt\n")
 
     def boom(*args, **kwargs):
         from energy_sim.exceptions import ModelError
@@ -113,7 +113,54 @@ def test_out_dot_and_rerun_into_the_same_folder(repo_root, tmp_path, monkeypatch
     scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
     assert main([scenario, "--out", ".", "--quiet"]) == 0  # an empty folder may be used
     assert (empty / "results.json").is_file() and (empty / ".energy_sim_run").is_file()
+    (empty / "results.json").write_text("stale")
     assert main([scenario, "--out", ".", "--quiet"]) == 0  # an earlier run is replaced
+    assert (empty / "results.json").read_text() != "stale"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"], "no temporary folders left"
+    assert not [p for p in empty.iterdir() if p.name.startswith(".energy_sim_tmp")]
+
+
+def test_user_files_in_a_run_folder_are_never_deleted(repo_root, tmp_path, capsys):
+    """A run folder the user added files to is refused, not wiped (review finding)."""
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    out = tmp_path / "study"
+    assert main([scenario, "--out", str(out), "--quiet"]) == 0
+    (out / "notes.md").write_text("mine")
+    (out / "analysis").mkdir()
+    assert main([scenario, "--out", str(out), "--quiet"]) == 2
+    assert "folder holds files energy-sim did not write (analysis, notes.md)" in (
+        capsys.readouterr().err
+    )
+    assert (out / "notes.md").read_text() == "mine" and (out / "results.json").is_file()
+
+
+@pytest.mark.parametrize("kind", ["file", "nested"])
+def test_out_is_a_file_or_a_new_nested_path(repo_root, tmp_path, capsys, kind):
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    if kind == "file":
+        target = tmp_path / "a.txt"
+        target.write_text("x")
+        assert main([scenario, "--out", str(target), "--quiet"]) == 2
+        assert "exists and is not a folder" in capsys.readouterr().err
+        assert target.read_text() == "x"
+    else:
+        target = tmp_path / "a" / "b" / "c"
+        assert main([scenario, "--out", str(target), "--quiet"]) == 0
+        assert (target / "results.json").is_file()
+        assert "results.json" in (target / ".energy_sim_run").read_text()
+
+
+def test_a_failed_first_run_leaves_no_folders(repo_root, tmp_path, monkeypatch):
+    def boom(*args, **kwargs):
+        from energy_sim.exceptions import ModelError
+
+        raise ModelError("synthetic failure")
+
+    monkeypatch.setattr("energy_sim.axis_report.write_figures", boom)
+    target = tmp_path / "x" / "y"
+    assert main([str(repo_root / "scenarios" / "cartesian_axis.yaml"), "--out", str(target),
+                 "--quiet"]) == 2  # fmt: skip
+    assert list(tmp_path.iterdir()) == [], "created parents and temp folders removed"
 
 
 def test_missing_scenario_file(tmp_path, capsys):
