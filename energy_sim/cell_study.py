@@ -179,7 +179,7 @@ def decomposition(cell: Cell, k: int, betas: np.ndarray, T_b_s: float) -> dict[s
     for beta in out["beta"]:
         run = robot.period(float(beta), T_b_s, cell.timing)
         tr = run.trace
-        dt = np.broadcast_to(tr.dt, tr.t.shape)
+        dt = tr.steps_s
         mel = tr.P_mel.sum(axis=1) * dt
         move = (tr.t >= t_o) & (tr.t < run.t_prog_end_s)
         wait = tr.t >= run.t_prog_end_s

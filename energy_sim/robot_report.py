@@ -31,7 +31,7 @@ LEDGER_ROWS = (
 def format_report(run: RobotRun, peak_Nm: np.ndarray) -> str:
     """Timings, motor load utilisation and the energy ledger as text."""
     tm, L, tr = run.timings, run.ledger, run.trace
-    duration = float(np.sum(tr.dt)) if np.ndim(tr.dt) else tr.dt * len(tr.t)
+    duration = tr.duration_s
     lines = [
         f"Program: t_c = {tm.t_c:.3f} s, last move home t_h = {tm.t_h:.3f} s "
         f"(override {run.plan.home_override:g}), t_o = {tm.t_o:.3f} s, "
@@ -78,8 +78,7 @@ def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict
         "home_override": run.plan.home_override,
         "energy_J": {attr: getattr(L, attr) for _, attr in (("E_ac", "E_ac_J"), *LEDGER_ROWS)},
         "ledger_residual_J": L.residual_J,
-        "mean_P_ac_W": L.E_ac_J
-        / float(np.sum(run.trace.dt) if np.ndim(run.trace.dt) else run.trace.dt * len(run.trace.t)),
+        "mean_P_ac_W": L.E_ac_J / run.trace.duration_s,
         "brake_closings": run.brakes.n_closings,
         "peak_motor_torque_Nm": dict(
             zip(JOINT_NAMES, np.abs(run.loads.tau_m).max(axis=0).tolist(), strict=True)

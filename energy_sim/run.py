@@ -128,16 +128,15 @@ def _check_cell_clearance(scenario: Scenario, clearance_m: float) -> None:
     """Every pair of robots keeps ``clearance_m`` at every combination of program poses."""
     import numpy as np
 
-    from energy_sim.cell_model import RobotPlacement, build_cell_model, min_robot_distance
+    from energy_sim.cell_model import build_cell_model, min_robot_distance
     from energy_sim.exceptions import ScenarioError
 
     spec = scenario.spec
-    placements, poses = [], {}
-    for name, r in spec.robots.items():
-        placements.append(RobotPlacement(name, pos_m=r.base_pos_m, yaw_deg=r.base_yaw_deg,
-                                         payload=r.robot.payload, balancer=r.robot.balancer,
-                                         a1_sector_deg=(-185.0, 185.0)))  # fmt: skip
-        poses[name] = np.radians(np.array(list(r.program.poses_deg.values()), dtype=float))
+    placements = spec.placements()
+    poses = {
+        name: np.radians(np.array(list(r.program.poses_deg.values()), dtype=float))
+        for name, r in spec.robots.items()
+    }
     if len(placements) < 2:
         return
     model = build_cell_model(placements, with_static_parts=False)

@@ -25,11 +25,7 @@ def placements_from_scenario(path: Path) -> tuple[RobotPlacement, ...]:
     sc = load_scenario(path)
     if sc.spec.kind != "welding_cell":
         raise ScenarioError(f"{path}: kind = {sc.spec.kind!r}: --scenario needs a welding_cell")
-    return tuple(
-        RobotPlacement(name, pos_m=r.base_pos_m, yaw_deg=r.base_yaw_deg, payload=r.robot.payload,
-                       balancer=r.robot.balancer, a1_sector_deg=(-185.0, 185.0))
-        for name, r in sc.spec.robots.items()
-    )  # fmt: skip
+    return sc.spec.placements()
 
 
 def export(out_dir: Path, placements: tuple[RobotPlacement, ...] = DEFAULT_CELL) -> list[Path]:

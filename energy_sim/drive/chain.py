@@ -79,6 +79,16 @@ class PowerTrace:
     avg: AverageCurrents  #: average currents used in (22)/(33)
     bus_final: DcBusState  #: bus state after the last sample
 
+    @property
+    def steps_s(self) -> Array:
+        """Length of each sample's interval [s], shape (N,) (uniform or per-sample)."""
+        return np.broadcast_to(np.asarray(self.dt, dtype=float), self.t.shape)
+
+    @property
+    def duration_s(self) -> float:
+        """Time the trace covers [s]: the sum of its steps."""
+        return float(np.sum(self.steps_s))
+
 
 class DriveSample(NamedTuple):
     """One step of :class:`DriveChain`: the :class:`PowerTrace` fields as scalars / (n,)."""

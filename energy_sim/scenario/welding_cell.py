@@ -71,6 +71,21 @@ class WeldingCellScenario(StrictModel):
             raise ValueError(f"{info.field_name} = {value!r} s: must be in (0, 0.5]")
         return value
 
+    def placements(self) -> tuple:
+        """The robots as :class:`~energy_sim.cell_model.RobotPlacement` (base, payload).
+
+        Every robot may use its whole A1 range (the programs' poses are what
+        the clearance check looks at).
+        """
+        from energy_sim.cell_model import RobotPlacement
+
+        return tuple(
+            RobotPlacement(name, pos_m=r.base_pos_m, yaw_deg=r.base_yaw_deg,
+                           payload=r.robot.payload, balancer=r.robot.balancer,
+                           a1_sector_deg=(-185.0, 185.0))
+            for name, r in self.robots.items()
+        )  # fmt: skip
+
     @model_validator(mode="after")
     def _steps_agree(self) -> WeldingCellScenario:
         if self.standstill_dt_s < self.dt_s:
