@@ -1,125 +1,68 @@
 """energy_sim: electrical energy of industrial robot cells, simulated in MuJoCo.
 
-Stages (``../shared/DESIGN.md``): scenario → models (MJCF) → program (Ruckig,
-override β) → dynamics (MuJoCo split inverse dynamics) → drive chain (grid
-power) → cell (timing, β_opt, strategies O1-O6) → reports. Importing the
-package does no work and does not import rerun, matplotlib or dm_control.
+Load a scenario, build it, run it::
+
+    import energy_sim
+
+    scenario = energy_sim.load_scenario("scenarios/welding_cell.yaml")
+    setup = energy_sim.build(scenario)      # Ruckig plans, MuJoCo splits the loads
+    study = setup.run()                     # β_opt per robot and T_b, O1-O6
+    study.cell_energy_J("O1")
+
+The stages are sub-packages, read top-down as the data flows (see
+docs/architecture.md): :mod:`energy_sim.motion` → :mod:`energy_sim.dynamics`
+→ :mod:`energy_sim.drive` → :mod:`energy_sim.robot` → :mod:`energy_sim.cell`
+and :mod:`energy_sim.axis`; :mod:`energy_sim.scenario` builds them from YAML,
+:mod:`energy_sim.report` writes results, :mod:`energy_sim.cli` is the command
+line. Importing the package does no work: the names below are loaded on first
+use, so ``import energy_sim.drive`` does not pull in the scenario layer
+(pydantic, PyYAML), rerun, matplotlib, dm_control or gymnasium.
 """
 
-from energy_sim.axis_closed_form import coefficients, move_energy, round_trip_energy
-from energy_sim.axis_study import AxisStudy, TestT1Config, TestTConfig, run_axis_study
-from energy_sim.cartesian_axis import AxisMotionLimits, AxisParams, CartesianAxis, MoveResult
-from energy_sim.cell import Cell, CellRobot, PeriodRun
-from energy_sim.cell_study import CellStudy, RobotStudy, run_cell_study
-from energy_sim.cell_timing import STRATEGIES, CellTiming, RobotTiming, find_beta_opt
-from energy_sim.drive import (
-    DriveChain,
-    DriveParams,
-    EnergyLedger,
-    PowerTrace,
-    brake_schedule,
-    energy_ledger,
-    simulate_drive,
-    write_trace_csv,
-)
-from energy_sim.dynamics import FrictionParams, InverseDynamics, SplitTorques, motor_loads
-from energy_sim.exceptions import (
-    DataError,
-    DriveError,
-    EnergySimError,
-    ModelError,
-    OutputError,
-    ParameterError,
-    ScenarioError,
-    TrajectoryError,
-)
-from energy_sim.paths import mjcf_dir, mjcf_path
-from energy_sim.process_states import read_state_log, timings_from_signals, write_state_log
-from energy_sim.profiles import ProfileSamples, PtpProfile, RuckigProfile
-from energy_sim.program import ProgramPlan, ProgramSamples, ProgramSpec, plan
-from energy_sim.robot import (
-    KR210_BALANCER,
-    KR210_LIMITS,
-    BalancerParams,
-    PayloadParams,
-    balancer_torque,
-    build_kr210_model,
-)
-from energy_sim.robot_program import BrakeSettings, RobotModel, RobotRun, RobotSpec
-from energy_sim.scenario import Scenario, load_scenario
-from energy_sim.trajectory import AxisLimits, PtpMove, check_override, plan_ptp
+from __future__ import annotations
 
-__version__ = "0.1.0"
+import importlib
+from typing import Any
 
-__all__ = (
-    "KR210_BALANCER",
-    "KR210_LIMITS",
-    "STRATEGIES",
-    "AxisLimits",
-    "AxisMotionLimits",
-    "AxisParams",
-    "AxisStudy",
-    "BalancerParams",
-    "BrakeSettings",
-    "CartesianAxis",
-    "Cell",
-    "CellRobot",
-    "CellStudy",
-    "CellTiming",
-    "DataError",
-    "DriveChain",
-    "DriveError",
-    "DriveParams",
-    "EnergyLedger",
-    "EnergySimError",
-    "FrictionParams",
-    "InverseDynamics",
-    "ModelError",
-    "MoveResult",
-    "OutputError",
-    "ParameterError",
-    "PayloadParams",
-    "PeriodRun",
-    "PowerTrace",
-    "ProfileSamples",
-    "ProgramPlan",
-    "ProgramSamples",
-    "ProgramSpec",
-    "PtpMove",
-    "PtpProfile",
-    "RobotModel",
-    "RobotRun",
-    "RobotSpec",
-    "RobotStudy",
-    "RobotTiming",
-    "RuckigProfile",
-    "Scenario",
-    "ScenarioError",
-    "SplitTorques",
-    "TestT1Config",
-    "TestTConfig",
-    "TrajectoryError",
-    "__version__",
-    "balancer_torque",
-    "brake_schedule",
-    "build_kr210_model",
-    "check_override",
-    "coefficients",
-    "energy_ledger",
-    "find_beta_opt",
-    "load_scenario",
-    "mjcf_dir",
-    "mjcf_path",
-    "motor_loads",
-    "move_energy",
-    "plan",
-    "plan_ptp",
-    "read_state_log",
-    "round_trip_energy",
-    "run_axis_study",
-    "run_cell_study",
-    "simulate_drive",
-    "timings_from_signals",
-    "write_state_log",
-    "write_trace_csv",
-)
+__version__ = "0.2.0"
+
+#: public name → module that defines it (loaded lazily, PEP 562)
+_EXPORTS: dict[str, str] = {
+    "Scenario": "energy_sim.scenario",
+    "load_scenario": "energy_sim.scenario",
+    "build": "energy_sim.scenario.build",
+    "build_axis": "energy_sim.scenario.build",
+    "build_cell": "energy_sim.scenario.build",
+    "build_robot": "energy_sim.scenario.build",
+    "Cell": "energy_sim.cell.period",
+    "CellStudy": "energy_sim.cell.study",
+    "run_cell_study": "energy_sim.cell.study",
+    "AxisStudy": "energy_sim.axis.study",
+    "run_axis_study": "energy_sim.axis.study",
+    "RobotRun": "energy_sim.robot.run",
+    "PowerTrace": "energy_sim.drive.chain",
+    "EnergyLedger": "energy_sim.drive.ledger",
+    "EnergySimError": "energy_sim.exceptions",
+    "ScenarioError": "energy_sim.exceptions",
+    "ParameterError": "energy_sim.exceptions",
+    "ModelError": "energy_sim.exceptions",
+    "TrajectoryError": "energy_sim.exceptions",
+    "DataError": "energy_sim.exceptions",
+    "DriveError": "energy_sim.exceptions",
+    "OutputError": "energy_sim.exceptions",
+}
+
+__all__ = ("__version__", *_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'energy_sim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # cache: later lookups skip __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

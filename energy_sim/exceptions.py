@@ -42,31 +42,3 @@ class OutputError(EnergySimError):
 
 class DriveError(EnergySimError):
     """The electrical drive chain was fed inconsistent inputs (shapes, steps)."""
-
-
-def check_positive(name: str, value: float, unit: str = "") -> float:
-    """Return ``value`` if it is a finite number > 0, else raise ParameterError."""
-    return _check(name, value, unit, value > 0, "must be > 0")
-
-
-def check_non_negative(name: str, value: float, unit: str = "") -> float:
-    """Return ``value`` if it is a finite number >= 0, else raise ParameterError."""
-    return _check(name, value, unit, value >= 0, "must be >= 0")
-
-
-def check_fraction(name: str, value: float, unit: str = "") -> float:
-    """Return ``value`` if it lies in (0, 1], else raise ParameterError."""
-    return _check(name, value, unit, 0 < value <= 1, "must be in (0, 1]")
-
-
-def _check(name: str, value: float, unit: str, ok: bool, rule: str) -> float:
-    import math
-
-    try:
-        finite = math.isfinite(value)
-    except TypeError:
-        raise ParameterError(f"{name} = {value!r}: must be a number") from None
-    if not finite or not ok:
-        suffix = f" {unit}" if unit else ""
-        raise ParameterError(f"{name} = {value!r}{suffix}: {rule}")
-    return value

@@ -1,7 +1,7 @@
 # Main linear axis of the Cartesian robot of Carabin & Scalera (2020), Sec. 4.1.
 # Reproduces the theoretical columns of their Table 2 (energy per round trip).
-# Every parameter is from their Table 1, read with the seed errata of
-# ../shared/DESIGN.md (horizontal axis; f_s in N, f_v in N*s/m; cycloidal (8)
+# Every parameter is from their Table 1, read with the errata of
+# docs/errata.md (horizontal axis; f_s in N, f_v in N*s/m; cycloidal (8)
 # corrected). Units are SI and named in the keys.
 kind: cartesian_axis
 name: cartesian_axis

@@ -4,12 +4,13 @@
 # energy-optimal override ratio of the move home and compares the strategies
 # O1-O6 (Tables II and III).
 #
-# How the numbers were chosen (calibration, ../shared/DESIGN.md):
+# How the numbers were chosen (calibration, docs/calibration.md):
 # * Timing. Table II fixes usage t_c/t_gc = 1.00, 0.48, 0.79, 0.91 and
 #   beta_min = t_h/t_ah = 100, 8, 20, 38 %. With t_gc = 43.7 s and t_t = 6 s
 #   (both implied by Table III's O2/O3 deltas, see scripts/calibrate_cell.py),
 #   (44)-(45) give t_c = usage*t_gc and t_h = beta_min*(t_gc - t_c)/(1 - beta_min):
-#   R1 43.70/2.20 s (t_h free for the leader: DESIGN's 2-2.5 s), R2 20.98/1.976 s,
+#   R1 43.70/2.20 s (t_h free for the leader: the 2-2.5 s
+#   that Table III implies), R2 20.98/1.976 s,
 #   R3 34.52/2.295 s, R4 39.77/2.409 s. scripts/calibrate_cell.py computes the
 #   A1 angle of each last process point (so that the Ruckig move home lasts t_h)
 #   and the last process standstill (so that the program lasts t_c); the values
@@ -29,9 +30,9 @@
 #   losses from 99 % rated efficiency, 10/8 W brake coils: sized so that a
 #   robot standing at HOME with 154 kg and the brakes open draws 176 W above
 #   the cabinet (coils 54 W, copper 69 W, inverters 50 W, rectifier 3 W),
-#   inside DESIGN's 140-190 W (Table III). The 210 kg robots R2 and R4 draw
+#   inside the 140-190 W that Table III implies (docs/calibration.md). The 210 kg robots R2 and R4 draw
 #   ~270 W, above that band. The cabinet's 254 W is the Skoda measurement
-#   (kr210_reference.md §5a, MEAS).
+#   (docs/kr210_parameters.md §5a, MEAS).
 # * Regeneration: the 2.5 mF bus holds only ~55 J between U_off and U_on, so
 #   most braking energy of the heavy handling robots goes to the brake chopper
 #   (about 19 of R2's 59 kJ per cycle).

@@ -20,14 +20,8 @@ import argparse
 import time
 import warnings
 
-import numpy as np
-
-from energy_sim.cell import IDLE_BUS, Cell, CellRobot
-from energy_sim.cell_study import run_cell_study
-from energy_sim.cell_timing import brake_durations, effective_brake_delay
-from energy_sim.drive import energy_ledger, simulate_drive
-from energy_sim.dynamics import motor_loads
-from energy_sim.program import standstill_nodes
+from energy_sim.cell.period import Cell, CellRobot
+from energy_sim.cell.study import run_cell_study
 from energy_sim.scenario import load_scenario
 
 
@@ -35,31 +29,14 @@ class NaiveCellRobot(CellRobot):
     """Same period as CellRobot, but Ruckig + sampling + MuJoCo again for every β."""
 
     def period(self, beta, T_b_s, cell):  # same contract as CellRobot.period
-        run = super().period(beta, T_b_s, cell)  # for the bookkeeping fields only
-        p = self.robot.plan(self.program, home_override=beta)
-        s = p.sample(self.dt_s, standstill_dt_s=self.standstill_dt_s)
-        prog = s.segment >= 0
-        split = self.robot.dynamics.split(s.q[prog], s.qd[prog], s.qdd[prog])  # MuJoCo again
-        loads = motor_loads(split, s.qd[prog], self.robot.gear, self.robot.spec.friction)
-        dur = brake_durations(self.timing, beta, T_b_s, t_gc_s=cell.t_gc_s, t_t_s=cell.t_t_s)
-        t_end = p.duration_s
-        t_close = t_end + effective_brake_delay(T_b_s)
-        t_wait = standstill_nodes(t_end, t_end + float(dur.t_wait_s), self.dt_s,
-                                  self.standstill_dt_s, extra=(t_close,))  # fmt: skip
-        t = np.concatenate([s.t[prog], t_wait])
-        n = len(t_wait)
-        tau = np.concatenate([loads.tau_m, np.broadcast_to(self._hold_tau_m, (n, 6))])
-        omega = np.concatenate([loads.omega_m, np.zeros((n, 6))])
-        gamma = (t < t_close - 1e-12).astype(np.int8)
-        trace = simulate_drive(
-            self.robot.spec.drive, np.diff(t), tau[:-1], omega[:-1], gamma[:-1], bus_state=IDLE_BUS
-        )
-        return run.__class__(**{**run.__dict__, "trace": trace, "ledger": energy_ledger(trace)})
+        return self.period_direct(beta, T_b_s, cell)
 
 
 def build(spec, cls):
-    robots = [cls(n, r.robot, r.program, spec.dt_s, spec.standstill_dt_s)
-              for n, r in spec.robots.items()]  # fmt: skip
+    robots = [
+        cls(n, r.robot, r.program.spec, spec.dt_s, spec.standstill_dt_s)
+        for n, r in spec.robots.items()
+    ]
     return Cell(robots, spec.transfer_time_s)
 
 
@@ -95,9 +72,10 @@ def main() -> None:
     verdict = "OK" if best + t_build <= 10 else "MISSED"
     print(f"  fastest with the build: {best + t_build:.2f} s (target <= 10 s: {verdict})")
     same = all(
-        a.runs[s].E_J == b.runs[s].E_J for a, b in zip(fast1.robots, fast2.robots, strict=True)
+        a.runs[s].E_J == b.runs[s].E_J
+        for a, b in zip(fast1.robots, fast2.robots, strict=True)
         for s in a.runs
-    )  # fmt: skip
+    )
     print(f"  1 and 2 processes give identical energies: {same}")
     if args.skip_naive:
         return
@@ -105,8 +83,9 @@ def main() -> None:
     naive, tn = study(naive_cell, spec, 1)
     diff = max(
         abs(a.runs[s].E_J / b.runs[s].E_J - 1)
-        for a, b in zip(naive.robots, fast1.robots, strict=True) for s in a.runs
-    )  # fmt: skip
+        for a, b in zip(naive.robots, fast1.robots, strict=True)
+        for s in a.runs
+    )
     print(
         f"O1-O6 study, naive (Ruckig + MuJoCo per beta), 1 process: {tn:6.2f} s  "
         f"({tn / naive.evaluations * 1e3:.1f} ms per evaluation)"

@@ -31,9 +31,10 @@ from energy_sim.drive.synthetic import synthetic_cycle
 TARGET_MS = 50.0
 
 
-def naive_energy(p: DriveParams, dt: float, tau: np.ndarray, omega: np.ndarray,
-                 gamma_br: np.ndarray) -> float:  # fmt: skip
-    """E_ac [J] from plain Python loops: Meike (16)-(34), DC bus as in DESIGN.md."""
+def naive_energy(
+    p: DriveParams, dt: float, tau: np.ndarray, omega: np.ndarray, gamma_br: np.ndarray
+) -> float:
+    """E_ac [J] from plain Python loops: Meike (16)-(34), DC bus as in docs/derivations.md."""
     N, n = tau.shape
     tau_l, omega_l, g_l = tau.tolist(), omega.tolist(), gamma_br.tolist()
     ms, invs = p.motors, p.inverters
@@ -124,12 +125,16 @@ def main(argv: list[str] | None = None) -> int:
     led = energy_ledger(tr)
     episodes = int(np.sum(np.diff(tr.gamma_D.astype(int), prepend=0) == 1))
     print(f"trace: {args.seconds:g} s at {1 / args.dt:g} Hz, {tau.shape[1]} axes, N = {N}")
-    print(f"  chopper: {int(tr.gamma_D.sum())} steps in {episodes} episodes; "
-          f"brake closings: {brakes.n_closings}; E_ac = {led.E_ac_J / 1e3:.2f} kJ, "
-          f"mean P_ac = {np.mean(tr.P_ac):.0f} W")  # fmt: skip
-    print(f"simulate_drive (whole trace): median {fast_ms:.1f} ms, min {min(times):.1f} ms, "
-          f"first call {cold_ms:.1f} ms  (target <= {TARGET_MS:.0f} ms: "
-          f"{'OK' if fast_ms <= TARGET_MS else 'MISSED'})")  # fmt: skip
+    print(
+        f"  chopper: {int(tr.gamma_D.sum())} steps in {episodes} episodes; "
+        f"brake closings: {brakes.n_closings}; E_ac = {led.E_ac_J / 1e3:.2f} kJ, "
+        f"mean P_ac = {np.mean(tr.P_ac):.0f} W"
+    )
+    print(
+        f"simulate_drive (whole trace): median {fast_ms:.1f} ms, min {min(times):.1f} ms, "
+        f"first call {cold_ms:.1f} ms  (target <= {TARGET_MS:.0f} ms: "
+        f"{'OK' if fast_ms <= TARGET_MS else 'MISSED'})"
+    )
     print(f"naive pure-Python loop:       {naive_ms:.0f} ms")
     print(f"ratio naive / vectorised:     {naive_ms / fast_ms:.0f}x")
     print(f"energy check: |E_naive - E_ac| / E_ac = {abs(E_naive - led.E_ac_J) / led.E_ac_J:.1e}")

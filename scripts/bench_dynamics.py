@@ -22,8 +22,11 @@ import time
 import numpy as np
 
 from energy_sim.dynamics import FrictionParams, InverseDynamics, inverse_dynamics_loop, motor_loads
-from energy_sim.program import ProgramSpec, plan
-from energy_sim.robot import (
+from energy_sim.dynamics.inverse import SplitTorques
+from energy_sim.dynamics.loads import at_override
+from energy_sim.motion.program import Motion, ProgramSpec, plan
+from energy_sim.motion.trajectory import AxisLimits
+from energy_sim.robot.kr210 import (
     KR210_DRIVETRAIN,
     KR210_HOME_RAD,
     KR210_LIMITS,
@@ -31,7 +34,6 @@ from energy_sim.robot import (
     compile_mjcf,
     load_kr210,
 )
-from energy_sim.trajectory import AxisLimits
 
 
 def _program(seconds: float, limits: AxisLimits, ranges: np.ndarray, seed: int = 7) -> ProgramSpec:
@@ -48,7 +50,7 @@ def _program(seconds: float, limits: AxisLimits, ranges: np.ndarray, seed: int =
         t += 2.5
         k += 1
     steps.append({"type": "home"})
-    return ProgramSpec.model_validate({"poses_deg": poses, "steps": steps})
+    return ProgramSpec.from_dict({"poses_deg": poses, "steps": steps})
 
 
 def main() -> None:
@@ -84,9 +86,13 @@ def main() -> None:
     home = s.segment == len(p.segments) - 1
     beta = 0.37
 
+    ref_motion = Motion(*(x[home] for x in s))
+    ref_split = SplitTorques(fast.tau_I[home], fast.tau_g[home])
+    t_o = p.home_move_start_s
+
     def arithmetic():
-        return motor_loads(fast._replace(tau_I=fast.tau_I[home], tau_g=fast.tau_g[home]),
-                           s.qd[home], G, friction, beta)  # fmt: skip
+        motion, loads = at_override(ref_motion, ref_split, friction, beta, t_o)  # Meike (37)
+        return motor_loads(loads, motion.qd, G)
 
     def recompute():
         sb = plan(spec, limits, ranges, home_override=beta).sample(args.dt)

@@ -3,7 +3,7 @@
 
 Meike Table II fixes each robot's usage t_c/t_gc (1.00, 0.48, 0.79, 0.91) and
 β_min = t_h/t_ah (100, 8, 20, 38 %). Table III's O2/O3 deltas imply t_t ≈ 6 s
-and a global cycle of about 43.7 s (``../shared/DESIGN.md``; the ratio
+and a global cycle of about 43.7 s (docs/calibration.md; the ratio
 (t_t − 5)/(t_t − 0.1) = 0.2/1.2 of R1 gives t_t = 5.98 s, and the O2/O3 ratios
 of R3, R4 give t_gc ≈ 43.6-43.8 s). From (44)-(45):
 
@@ -28,14 +28,14 @@ import copy
 import numpy as np
 import yaml
 
-from energy_sim.program import ProgramSpec, plan
-from energy_sim.robot import KR210_LIMITS, KR210_RANGE_RAD
-from energy_sim.trajectory import plan_ptp
+from energy_sim.motion.program import ProgramSpec, plan
+from energy_sim.motion.trajectory import plan_ptp
+from energy_sim.robot.kr210 import KR210_LIMITS, KR210_RANGE_RAD
 
 T_GC_S = 43.7  # global cycle (Table III O2/O3 deltas, see the module docstring)
 USAGE = {"R1": 1.00, "R2": 0.48, "R3": 0.79, "R4": 0.91}  # Table II
 BETA_MIN = {"R1": 1.00, "R2": 0.08, "R3": 0.20, "R4": 0.38}  # Table II
-T_H_LEADER_S = 2.2  # R1 (β_min = 1 for any t_h): DESIGN's "about 2-2.5 s"
+T_H_LEADER_S = 2.2  # R1 (β_min = 1 for any t_h): docs/calibration.md: "about 2-2.5 s"
 
 
 def targets(name: str) -> tuple[float, float]:
@@ -88,10 +88,12 @@ def main() -> None:
         if BETA_MIN[name] < 1.0 and abs(t_h_got - t_h) > 1e-3:
             # the move home cannot last t_h: keep β_min exact through t_c instead
             t_c = T_GC_S - t_h_got * (1.0 / BETA_MIN[name] - 1.0)
-            print(f"  {name}: t_h {t_h:.4f} s is out of reach (max {t_h_got:.4f} s); "
-                  f"t_c set to {t_c:.4f} s (usage {t_c / T_GC_S:.4f})")  # fmt: skip
+            print(
+                f"  {name}: t_h {t_h:.4f} s is out of reach (max {t_h_got:.4f} s); "
+                f"t_c set to {t_c:.4f} s (usage {t_c / T_GC_S:.4f})"
+            )
         steps[-2]["duration_s"] = 1.0
-        p = plan(ProgramSpec.model_validate(prog), KR210_LIMITS, ranges)
+        p = plan(ProgramSpec.from_dict(prog), KR210_LIMITS, ranges)
         rest = t_c - (p.duration_s - 1.0)
         if rest <= 0:
             short = p.duration_s - 1.0
@@ -101,7 +103,7 @@ def main() -> None:
             )
             continue
         steps[-2]["duration_s"] = round(rest, 4)
-        p = plan(ProgramSpec.model_validate(prog), KR210_LIMITS, ranges)
+        p = plan(ProgramSpec.from_dict(prog), KR210_LIMITS, ranges)
         tm = p.timings()
         print(
             f"{name}: pose {last!r} A1 = {a1:.4f} deg (t_h = {tm.t_h:.4f} s, target {t_h:.4f}); "

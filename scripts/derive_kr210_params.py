@@ -4,7 +4,7 @@ Run ``python scripts/derive_kr210_params.py``; it prints the tables that
 ``mjcf/kr210/README.md`` quotes:
 
 1. link inertials: the kroshu KR 210 R2700-2 URDF inertials (URDF-K,
-   kr210_reference.md §2a), given in kroshu's DH-style link frames, moved into
+   docs/kr210_parameters.md §2a), given in kroshu's DH-style link frames, moved into
    the MJCF body frames (ROS-I convention: every body frame parallel to the
    world at the zero pose, joint axes −z, +y, +y, −x, +y, −x);
 2. armature J_rotor·G² and motor force range τ_max/(G·η) per axis (§8);
@@ -26,7 +26,7 @@ import sys
 import mujoco
 import numpy as np
 
-from energy_sim.robot import (
+from energy_sim.robot.kr210 import (
     KR210_BALANCER,
     KR210_DRIVETRAIN,
     KR210_RANGE_RAD,
@@ -41,7 +41,7 @@ from energy_sim.robot import (
 LINKS = ("base", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6")
 
 # kroshu/kuka_robot_descriptions kuka_quantec_support/urdf/kr210_r2700_2_macro.xacro
-# @3d082de0 (kr210_reference.md §2a, URDF-K): joint origins (xyz, rpy), child
+# @3d082de0 (docs/kr210_parameters.md §2a, URDF-K): joint origins (xyz, rpy), child
 # link frame relative to the parent link frame, every joint axis local +z.
 KROSHU_JOINTS = (
     ((0.0, 0.0, 0.0), (-math.pi, 0.0, 0.0)),
@@ -54,28 +54,50 @@ KROSHU_JOINTS = (
 # Same file: mass [kg], inertial origin xyz [m] and rpy [rad] in the link
 # frame, principal moments (ixx, iyy, izz) [kg m²] (the file's off-diagonals are 0).
 KROSHU_INERTIALS = {
-    "base": (225.96, (-0.0594893, 0.0021560000000000004, 0.2032507),
-             (-0.050860639732366764, -0.0019879300180215415, 1.5231488382154512),
-             (12.8309, 9.012, 14.2959)),
-    "link_1": (363.07, (0.0287871760266615, 0.011875249400942, -0.23402828104773202),
-               (1.8661968490595335, 0.10258164628689437, -0.21632411420056308),
-               (13.2088588047575, 31.4949853249961, 33.8838908182464)),
-    "link_2": (232.06, (0.486870981642679, -0.00190295613203482, -0.11763677497199),
-               (-2.820395530490072, -1.218114484700482, 1.2776348095029473),
-               (57.7957098112911, 5.63272995683345, 58.559845591006)),
-    "link_3": (190.33, (0.17377229023275398, -0.07596253874848949, 0.136185412704251),
-               (2.182263605188562, -0.06560775132626494, -0.05349640342552061),
-               (3.46995402943128, 21.1713007283949, 22.2067749058774)),
-    "link_4": (42.411794929, (-7.5764465140740704e-6, 0.0192023882938968, -0.197888748752496),
-               (1.5711454552070345, -1.4368320268822927, -1.5712071247684845),
-               (0.161324366141546, 1.3645139545175, 1.39158127634524)),
-    "link_5": (16.991732133, (0.062235569792816796, 3.0314811620972e-4, -0.0657532427101687),
-               (1.5704759351872302, -0.8762558401259876, -0.0022796281329216955),
-               (0.200111908543801, 0.120553626775201, 0.220956494925724)),
-    "link_6": (6.6, (0.0, 0.0, -0.006500000000000001), (0.0, 0.0, 0.0),
-               (0.0114565, 0.0114565, 0.014535)),
-}  # fmt: skip
-# MJCF body origins in the world at the zero pose [m] (kr210_reference.md §8
+    "base": (
+        225.96,
+        (-0.0594893, 0.0021560000000000004, 0.2032507),
+        (-0.050860639732366764, -0.0019879300180215415, 1.5231488382154512),
+        (12.8309, 9.012, 14.2959),
+    ),
+    "link_1": (
+        363.07,
+        (0.0287871760266615, 0.011875249400942, -0.23402828104773202),
+        (1.8661968490595335, 0.10258164628689437, -0.21632411420056308),
+        (13.2088588047575, 31.4949853249961, 33.8838908182464),
+    ),
+    "link_2": (
+        232.06,
+        (0.486870981642679, -0.00190295613203482, -0.11763677497199),
+        (-2.820395530490072, -1.218114484700482, 1.2776348095029473),
+        (57.7957098112911, 5.63272995683345, 58.559845591006),
+    ),
+    "link_3": (
+        190.33,
+        (0.17377229023275398, -0.07596253874848949, 0.136185412704251),
+        (2.182263605188562, -0.06560775132626494, -0.05349640342552061),
+        (3.46995402943128, 21.1713007283949, 22.2067749058774),
+    ),
+    "link_4": (
+        42.411794929,
+        (-7.5764465140740704e-6, 0.0192023882938968, -0.197888748752496),
+        (1.5711454552070345, -1.4368320268822927, -1.5712071247684845),
+        (0.161324366141546, 1.3645139545175, 1.39158127634524),
+    ),
+    "link_5": (
+        16.991732133,
+        (0.062235569792816796, 3.0314811620972e-4, -0.0657532427101687),
+        (1.5704759351872302, -0.8762558401259876, -0.0022796281329216955),
+        (0.200111908543801, 0.120553626775201, 0.220956494925724),
+    ),
+    "link_6": (
+        6.6,
+        (0.0, 0.0, -0.006500000000000001),
+        (0.0, 0.0, 0.0),
+        (0.0114565, 0.0114565, 0.014535),
+    ),
+}
+# MJCF body origins in the world at the zero pose [m] (docs/kr210_parameters.md §8
 # joint origins: A1 (0,0,0.645) on the base, A2 +(0.33,0,0), A3 +(1.15,0,0),
 # A4 +(1.22,0,0.115) = wrist centre, A5 +0, A6 +(0.215,0,0) = flange).
 BODY_ORIGINS = {
@@ -259,30 +281,38 @@ def main() -> int:
         print(f"| {link} | {mass:.6g} | {_fmt(pos)} | {_fmt(quat, 10)} | {_fmt(diag)} |")
     print("\nXML lines:")
     for link, (mass, pos, quat, diag) in link_inertials().items():
-        print(f'  {link}: <inertial mass="{mass:.10g}" pos="{_fmt(pos)}" quat="{_fmt(quat, 10)}" '
-              f'diaginertia="{_fmt(diag)}"/>')  # fmt: skip
+        print(
+            f'  {link}: <inertial mass="{mass:.10g}" pos="{_fmt(pos)}" quat="{_fmt(quat, 10)}" '
+            f'diaginertia="{_fmt(diag)}"/>'
+        )
     total = sum(v[0] for v in KROSHU_INERTIALS.values())
     print(f"\ntotal mass {total:.2f} kg; joint axes in the world at zero pose:")
     for i, axis in enumerate(joint_axes_world(), start=1):
         print(f"  A{i}: {np.round(axis, 12) + 0.0}")
 
-    print("\n## Armature and motor force range (kr210_reference.md §8)\n")
+    print("\n## Armature and motor force range (docs/kr210_parameters.md §8)\n")
     t = drive_table()
-    print("| axis | G | J_rotor [kg m²] | armature J·G² [kg m²] | τ_max [N m] | η | "
-          "motor peak τ_max/(G·η) [N m] | G·peak [N m] |")  # fmt: skip
+    print(
+        "| axis | G | J_rotor [kg m²] | armature J·G² [kg m²] | τ_max [N m] | η | "
+        "motor peak τ_max/(G·η) [N m] | G·peak [N m] |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for i in range(6):
-        print(f"| A{i + 1} | {t['gear'][i]:g} | {t['rotor'][i]:g} | {t['armature'][i]:.6g} | "
-              f"{t['tau_max'][i]:g} | {t['eta'][i]:g} | {t['motor_peak'][i]:.6g} | "
-              f"{t['gear'][i] * t['motor_peak'][i]:.6g} |")  # fmt: skip
+        print(
+            f"| A{i + 1} | {t['gear'][i]:g} | {t['rotor'][i]:g} | {t['armature'][i]:.6g} | "
+            f"{t['tau_max'][i]:g} | {t['eta'][i]:g} | {t['motor_peak'][i]:.6g} | "
+            f"{t['gear'][i] * t['motor_peak'][i]:.6g} |"
+        )
 
     print("\n## A2 balancer sizing (Meike (8)-(10))\n")
     fit = size_balancer()
     p = KR210_BALANCER
     print(f"d = {p.d_m} m, r = {p.r_m} m (xacro hint, §6); l0 = d - r = {p.l0_m:.4f} m")
     q2_fit = fit["q2_bal0_rad"]
-    print(f"fit: q2_bal0 = {q2_fit:.6f} rad ({math.degrees(q2_fit):.3f} deg), "
-          f"k_sp = {fit['k_sp_N_per_m']:.1f} N/m, f0 = {fit['f0_N']:.1f} N")  # fmt: skip
+    print(
+        f"fit: q2_bal0 = {q2_fit:.6f} rad ({math.degrees(q2_fit):.3f} deg), "
+        f"k_sp = {fit['k_sp_N_per_m']:.1f} N/m, f0 = {fit['f0_N']:.1f} N"
+    )
     print(
         f"model defaults: q2_bal0 = {p.q2_bal0_rad} rad, k_sp = {p.k_sp_N_per_m} N/m, "
         f"f0 = {p.f0_N} N, springlength = {p.springlength_m:.10g} m"
@@ -296,19 +326,23 @@ def main() -> int:
     q2 = a2_grid(28)
     bare = build_kr210_model(payload=None, balancer=None)
     rated = build_kr210_model(payload=PAYLOAD_RATED, balancer=None)
-    from energy_sim.robot import balancer_force, balancer_torque
+    from energy_sim.robot.kr210 import balancer_force, balancer_torque
 
     e2 = balancer_torque(q2, p)
     g_arm = static_torque(bare, stretched(q2))[:, 1]
     g_rated = static_torque(rated, stretched(q2))[:, 1]
-    print("\n| A2 [deg] | l_f [m] | f_sp [kN] | e₂ [kN m] | g₂ arm [kN m] | g₂ arm+210 kg [kN m] |"
-          " share of arm+210 kg [%] |")  # fmt: skip
+    print(
+        "\n| A2 [deg] | l_f [m] | f_sp [kN] | e₂ [kN m] | g₂ arm [kN m] | g₂ arm+210 kg [kN m] |"
+        " share of arm+210 kg [%] |"
+    )
     print("|---|---|---|---|---|---|---|")
     for i in range(0, len(q2), 3):
         share = -e2[i] / g_rated[i] * 100 if abs(g_rated[i]) > 50 else float("nan")
-        print(f"| {math.degrees(q2[i]):.1f} | {balancer_length(q2[i], p):.4f} | "
-              f"{balancer_force(q2[i], p) / 1e3:.2f} | {e2[i] / 1e3:.3f} | {g_arm[i] / 1e3:.3f} | "
-              f"{g_rated[i] / 1e3:.3f} | {share:.0f} |")  # fmt: skip
+        print(
+            f"| {math.degrees(q2[i]):.1f} | {balancer_length(q2[i], p):.4f} | "
+            f"{balancer_force(q2[i], p) / 1e3:.2f} | {e2[i] / 1e3:.3f} | {g_arm[i] / 1e3:.3f} | "
+            f"{g_rated[i] / 1e3:.3f} | {share:.0f} |"
+        )
 
     print("\n## Static torque margins, 210 kg payload, pose grid (A2 x A3 x A4 x A5)\n")
     q = pose_grid()
@@ -316,9 +350,11 @@ def main() -> int:
     for label, bal in (("with balancer", p), ("without balancer", None)):
         m = build_kr210_model(payload=PAYLOAD_RATED, balancer=bal)
         margin, worst = gravity_margins(m, q)
-        print(f"{label}: max |τ_g| A2 = {worst[1]:.0f} N m, A3 = {worst[2]:.0f} N m "
-              f"(capability {cap[1]:.0f}, {cap[2]:.0f}); margin A2 {margin[1] * 100:.1f} %, "
-              f"A3 {margin[2] * 100:.1f} %")  # fmt: skip
+        print(
+            f"{label}: max |τ_g| A2 = {worst[1]:.0f} N m, A3 = {worst[2]:.0f} N m "
+            f"(capability {cap[1]:.0f}, {cap[2]:.0f}); margin A2 {margin[1] * 100:.1f} %, "
+            f"A3 {margin[2] * 100:.1f} %"
+        )
     return 0
 
 

@@ -14,9 +14,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from energy_sim.cell_model import DEFAULT_CELL, RobotPlacement, compose_cell
+from energy_sim.cell.layout import DEFAULT_CELL, RobotPlacement, compose_cell
 from energy_sim.exceptions import EnergySimError, ScenarioError
-from energy_sim.robot import compile_mjcf, load_kr210
+from energy_sim.robot.kr210 import compile_mjcf, load_kr210
 from energy_sim.scenario import load_scenario
 
 
@@ -37,8 +37,9 @@ def export(out_dir: Path, placements: tuple[RobotPlacement, ...] = DEFAULT_CELL)
     for p in placements:
         robot = load_kr210(p.payload, p.balancer, name=p.name)
         robot.worldbody.add("light", pos=(0, 0, 5), dir=(0, 0, -1), directional=True)
-        robot.worldbody.add("geom", name="floor", type="plane", size=(0, 0, 0.05),
-                            rgba=(0.4, 0.4, 0.42, 1))  # fmt: skip
+        robot.worldbody.add(
+            "geom", name="floor", type="plane", size=(0, 0, 0.05), rgba=(0.4, 0.4, 0.42, 1)
+        )
         compile_mjcf(robot)
         files[f"{p.name}.xml"] = robot.to_xml_string()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -52,10 +53,16 @@ def export(out_dir: Path, placements: tuple[RobotPlacement, ...] = DEFAULT_CELL)
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("out_dir", nargs="?", default="runs/export", type=Path,
-                        help="output folder (default: runs/export)")  # fmt: skip
-    parser.add_argument("--scenario", type=Path, default=None,
-                        help="a welding_cell scenario whose robots to export")  # fmt: skip
+    parser.add_argument(
+        "out_dir",
+        nargs="?",
+        default="runs/export",
+        type=Path,
+        help="output folder (default: runs/export)",
+    )
+    parser.add_argument(
+        "--scenario", type=Path, default=None, help="a welding_cell scenario whose robots to export"
+    )
     args = parser.parse_args(argv)
     try:
         placements = (

@@ -15,7 +15,8 @@ import argparse
 import sys
 
 from energy_sim.exceptions import EnergySimError
-from energy_sim.process_states import read_state_log, timings_from_signals
+from energy_sim.io.state_log import read_state_log
+from energy_sim.motion.signals import timings_from_signals
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,7 @@ def axis_scene() -> Path:
 
 @pytest.fixture()
 def axis(axis_scene):
-    from energy_sim.cartesian_axis import CartesianAxis
+    from energy_sim.axis.model import CartesianAxis
 
     return CartesianAxis(axis_scene)
 
@@ -57,8 +57,23 @@ def step_and_check_warnings(model, hold: bool, seconds: float = 1.0, key: int = 
             mujoco.mj_forward(model, data)
             data.ctrl[:] = (data.qfrc_bias - data.qfrc_passive)[dofs] / gear
         mujoco.mj_step(model, data)
-    warned = {mujoco.mjtWarning(i).name: data.warning[i].number
-              for i in range(len(data.warning)) if data.warning[i].number}  # fmt: skip
+    warned = {
+        mujoco.mjtWarning(i).name: data.warning[i].number
+        for i in range(len(data.warning))
+        if data.warning[i].number
+    }
     assert not warned, f"MuJoCo warnings after {seconds} s: {warned}"
     assert np.all(np.isfinite(data.qpos))
     return data
+
+
+def load_script(repo_root, name: str):
+    """Import ``scripts/<name>.py`` as a module (the scripts are not a package)."""
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location(name, repo_root / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module

@@ -9,15 +9,15 @@ import pytest
 from conftest import assert_close
 from scipy.optimize import minimize_scalar
 
-from energy_sim.axis_closed_form import (
+from energy_sim.axis.closed_form import (
     coefficients,
     move_energy,
     optimal_t1_roots,
     round_trip_energy,
 )
-from energy_sim.axis_study import simulated_round_trip_J
-from energy_sim.cartesian_axis import AxisParams, CartesianAxis
-from energy_sim.profiles import PtpProfile
+from energy_sim.axis.model import AxisParams, CartesianAxis
+from energy_sim.axis.profiles import PtpProfile
+from energy_sim.axis.study import simulated_round_trip_J
 
 GRID_T = [0.7, 1.0, 1.37, 2.0, 3.0]
 GRID_RATIO = [0.1, 0.25, 1 / 3, 0.45, 0.5]
@@ -58,10 +58,17 @@ def test_cycloidal_formula_is_the_corrected_8(axis):
     c = coefficients(axis.params)
     L, T, t1, t3 = 0.25, 1.0, 0.2, 0.4
     misprint = (
-        (0.5 * c.c1 * math.pi**2 / t1 + c.c1 * math.pi**2 / t3
-         + 4 * c.c2 * (T - t1 - t3) + 1.5 * c.c2 * (t1 + t3)) * L**2 / (2 * T - t1 - t3) ** 2
-        + c.c3 * L + c.c4 * T
-    )  # fmt: skip
+        (
+            0.5 * c.c1 * math.pi**2 / t1
+            + c.c1 * math.pi**2 / t3
+            + 4 * c.c2 * (T - t1 - t3)
+            + 1.5 * c.c2 * (t1 + t3)
+        )
+        * L**2
+        / (2 * T - t1 - t3) ** 2
+        + c.c3 * L
+        + c.c4 * T
+    )
     sim = axis.simulate(prof.sample(1e-3)).net_J
     assert sim == pytest.approx(move_energy(prof, axis.params), rel=1e-5)
     assert abs(sim / misprint - 1) > 0.01
@@ -102,6 +109,7 @@ def test_coefficients_match_hand_values():
     assert_close(
         [c.c1, c.c2, c.c3, c.c4],
         [b3 * 3.65 * b3, b2 * b5, b1 * b5 + b2 * 3.65 * b1, b1 * 3.65 * b1],
-        rtol=1e-14, what="c1..c4",
-    )  # fmt: skip
+        rtol=1e-14,
+        what="c1..c4",
+    )
     assert c.c1 == pytest.approx(15.8218, rel=1e-5) and c.c4 == pytest.approx(11.3276, rel=1e-5)

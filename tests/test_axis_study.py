@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from energy_sim.axis_study import TestT1Config, TestTConfig, minimise_on_grid, run_axis_study
+from energy_sim.axis.study import TestT1Config, TestTConfig, minimise_on_grid, run_axis_study
 from energy_sim.exceptions import ParameterError
 
 # Carabin & Scalera (2020) Table 2, theoretical columns, and Sec. 4.1's saving.
@@ -20,7 +20,7 @@ TOL = 0.005  # the issue's acceptance: within 0.5 %
 
 @pytest.fixture(scope="module")
 def study(repo_root):
-    from energy_sim.cartesian_axis import CartesianAxis
+    from energy_sim.axis.model import CartesianAxis
 
     axis = CartesianAxis(repo_root / "mjcf" / "cartesian_axis" / "scene.xml")
     return run_axis_study(
@@ -91,7 +91,7 @@ def test_bad_test_configs(cls, kwargs, message):
 
 def test_positive_only_accounting_costs_more(repo_root):
     """Carabin (11): a drive that cannot regenerate draws more; fast moves most."""
-    from energy_sim.cartesian_axis import CartesianAxis
+    from energy_sim.axis.model import CartesianAxis
 
     axis = CartesianAxis(repo_root / "mjcf" / "cartesian_axis" / "scene.xml")
     cfg_T, cfg_t1 = TestTConfig(T_range_s=(0.7, 2.0), points=5), TestT1Config(points=5)
@@ -104,8 +104,8 @@ def test_positive_only_accounting_costs_more(repo_root):
 
 
 def test_ruckig_profile_is_limit_scaled(repo_root):
-    from energy_sim.cartesian_axis import AxisMotionLimits, AxisParams
-    from energy_sim.profiles import RuckigProfile
+    from energy_sim.axis.model import AxisMotionLimits, AxisParams
+    from energy_sim.axis.profiles import RuckigProfile
 
     lim = AxisMotionLimits.from_drive(AxisParams())
     # v from 3000 rpm through K_r; a from the torque left after Coulomb friction
@@ -121,9 +121,9 @@ def test_ruckig_profile_is_limit_scaled(repo_root):
 
 def test_stiff_ruckig_move_approaches_the_trapezoid(axis):
     """With a huge jerk limit the Ruckig move is Carabin's trapezoid (t1 = v/a)."""
-    from energy_sim.axis_closed_form import round_trip_energy
-    from energy_sim.axis_study import simulated_round_trip_J
-    from energy_sim.profiles import PtpProfile, RuckigProfile
+    from energy_sim.axis.closed_form import round_trip_energy
+    from energy_sim.axis.profiles import PtpProfile, RuckigProfile
+    from energy_sim.axis.study import simulated_round_trip_J
 
     v, a = 0.3, 1.2  # reaches cruise over 0.25 m: t1 = v/a = 0.25 s
     stiff = RuckigProfile(0.25, v, a, 1e6)
@@ -142,5 +142,11 @@ def test_ruckig_in_the_study(axis):
     assert np.isnan(res.curve.sim_J[0]) and not np.isnan(res.curve.sim_J[-1])  # 0.4 s < T_O
     assert 1.3 < res.sim.x < 1.6 and res.sim.E_J == pytest.approx(141.0, rel=5e-3)
     with pytest.raises(ParameterError, match=r"the ruckig move takes at least 0\.558 s"):
-        run_axis_study(axis, ("ruckig",), 0.25, 2e-3, TestTConfig(T_range_s=(0.2, 0.6), points=5),
-                       TestT1Config())  # fmt: skip
+        run_axis_study(
+            axis,
+            ("ruckig",),
+            0.25,
+            2e-3,
+            TestTConfig(T_range_s=(0.2, 0.6), points=5),
+            TestT1Config(),
+        )

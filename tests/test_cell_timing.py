@@ -8,18 +8,17 @@ import numpy as np
 import pytest
 from conftest import assert_close
 
-from energy_sim.cell_timing import (
+from energy_sim.cell.timing import (
     STRATEGIES,
-    T_D_MIN_S,
     CellTiming,
     RobotTiming,
     brake_durations,
     brake_timeline,
     brake_wear,
-    effective_brake_delay,
     find_beta_opt,
     strategy,
 )
+from energy_sim.drive.brakes import T_MIN_S, effective_brake_delay
 from energy_sim.exceptions import ParameterError
 
 # Hand cell: R1 leads (t_c = 40 s); R2 t_c = 20 s, t_h = 4 s; t_t = 6 s.
@@ -27,7 +26,7 @@ from energy_sim.exceptions import ParameterError
 HAND = CellTiming([RobotTiming(40.0, 2.0), RobotTiming(20.0, 4.0)], t_t_s=6.0)
 
 # Table II: usage t_c/t_gc and β_min = t_h/t_ah; with t_gc = 45 s,
-# t_h = β_min·(t_gc − t_c)/(1 − β_min) (R1: any t_h, β_min = 1). t_t = 6 s (DESIGN.md).
+# t_h = β_min·(t_gc − t_c)/(1 − β_min) (R1: any t_h, β_min = 1). t_t = 6 s (docs/calibration.md).
 TABLE2_USAGE = (1.00, 0.48, 0.79, 0.91)
 TABLE2_BETA_MIN = (1.00, 0.08, 0.20, 0.38)
 T_GC_S = 45.0
@@ -68,7 +67,7 @@ def test_table2_structure_from_timing():
     assert cell.leader == 0 and cell.t_gc_s == T_GC_S
     assert_close(cell.usage, TABLE2_USAGE, rtol=1e-12, what="usage t_c/t_gc")
     assert_close(cell.beta_min, TABLE2_BETA_MIN, rtol=1e-12, what="β_min = t_h/t_ah")
-    # the derived last moves are the 2-2.5 s of the DESIGN.md calibration
+    # the derived last moves are the 2-2.5 s of docs/calibration.md
     t_h = [r.t_h_s for r in cell.robots]
     assert all(2.0 <= x <= 2.5 for x in t_h), t_h
     # β_opt of R1 is forced to 100 % for every T_b: β_valid = {1}
@@ -152,7 +151,7 @@ def test_pure_function_matches_cell_method_and_checks_t_gc():
 
 
 def test_effective_delay():
-    assert effective_brake_delay(0.0) == T_D_MIN_S == 0.1
+    assert effective_brake_delay(0.0) == T_MIN_S == 0.1
     assert effective_brake_delay(0.05) == 0.1
     assert effective_brake_delay(5.0) == 5.0
     assert effective_brake_delay(0.0, T_min_s=0.0) == 0.0  # Sec. III ideal T_b = 0
@@ -332,7 +331,7 @@ def test_find_beta_opt_invalid(kwargs, field):
 
 
 def test_find_beta_opt_non_finite_energy():
-    with pytest.raises(ParameterError, match=r"^energy\(beta="):
+    with pytest.raises(ParameterError, match=r"^energy\(0\.2\) = nan: must be a finite"):
         find_beta_opt(lambda b: math.nan if b < 0.5 else b, 0.2)
 
 

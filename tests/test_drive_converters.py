@@ -16,8 +16,13 @@ def test_hand_numbers_22() -> None:
 
 
 def test_rated_current_gives_rated_losses() -> None:
-    P = load_losses(np.array([100.0, 50.0]), np.array([8.0, 3.0]), np.array([0.3, 1.0]),
-                    np.array([8.0, 3.0]), np.array([8.0, 3.0]))  # fmt: skip
+    P = load_losses(
+        np.array([100.0, 50.0]),
+        np.array([8.0, 3.0]),
+        np.array([0.3, 1.0]),
+        np.array([8.0, 3.0]),
+        np.array([8.0, 3.0]),
+    )
     np.testing.assert_allclose(P, [100.0, 50.0], rtol=1e-14)
 
 

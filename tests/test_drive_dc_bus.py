@@ -1,4 +1,4 @@
-"""DC bus: Meike (24)-(32) with the reconstructed (25) of DESIGN.md."""
+"""DC bus: Meike (24)-(32) with the reconstructed (25) of docs/derivations.md."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ DT = 1e-3
 
 
 def reference_bus(bus: DcBusParams, dt: float, P_inv: np.ndarray) -> dict[str, np.ndarray]:
-    """DESIGN.md's recursion written literally on W_C (no Lindley trick)."""
+    """The recursion of docs/derivations.md written literally on W_C (no Lindley trick)."""
     C, Ud = bus.C_dc_F, bus.U_dcd_V
     Wd = 0.5 * C * Ud**2
     W, U, g = 0.5 * C * bus.U_dc0_V**2, bus.U_dc0_V, 0

@@ -21,7 +21,7 @@ def test_cycle_is_seeded_and_sized_like_a_kr210() -> None:
     np.testing.assert_array_equal(a.tau_m, b.tau_m)
     assert a.tau_m.shape == a.omega_m.shape == (30_000, 6)
     assert 0.1 < a.moving.mean() < 0.8
-    n_max_rpm = np.array([4500, 4500, 4600, 6000, 5700, 5700])  # kr210_reference.md §8
+    n_max_rpm = np.array([4500, 4500, 4600, 6000, 5700, 5700])  # docs/kr210_parameters.md §8
     assert np.all(np.abs(a.omega_m).max(axis=0) < n_max_rpm * 2 * np.pi / 60)
     assert np.all(a.omega_m[~a.moving] == 0.0)
     assert not np.array_equal(synthetic_cycle(1e-3, 30.0, seed=6).tau_m, a.tau_m)

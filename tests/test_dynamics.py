@@ -14,8 +14,10 @@ from energy_sim.dynamics import (
     inverse_dynamics_loop,
     motor_loads,
 )
+from energy_sim.dynamics.loads import at_override, joint_loads
 from energy_sim.exceptions import ModelError, ParameterError
-from energy_sim.trajectory import AxisLimits, plan_ptp
+from energy_sim.motion.program import Motion
+from energy_sim.motion.trajectory import AxisLimits, plan_ptp
 
 ARM = """
 <mujoco>
@@ -52,8 +54,11 @@ def arm():
 
 def _states(model, n, seed=0):
     rng = np.random.default_rng(seed)
-    return (rng.uniform(-1.5, 1.5, (n, model.nq)), rng.uniform(-2, 2, (n, model.nv)),
-            rng.uniform(-5, 5, (n, model.nv)))  # fmt: skip
+    return (
+        rng.uniform(-1.5, 1.5, (n, model.nq)),
+        rng.uniform(-2, 2, (n, model.nv)),
+        rng.uniform(-5, 5, (n, model.nv)),
+    )
 
 
 def test_batched_split_equals_mj_inverse(arm):
@@ -91,16 +96,24 @@ def test_beta_squared_identity_against_recomputation(arm):
     tp = np.linspace(0, ref.duration_s, 400)  # reference instants t'
     qo, qdo, qddo = ref.evaluate(tp)
     split_ref = ID.split(qo, qdo, qddo)
+    ref_motion = Motion(tp, qo, qdo, qddo, *([np.zeros(len(tp))] * 4))
     for beta in (1.0, 0.7, 0.31, 0.08):
-        fast = motor_loads(split_ref, qdo, gear, fr, beta)
+        motion, loads = at_override(ref_motion, split_ref, fr, beta, 0.0)  # Meike (37)
+        assert_close(motion.t, tp / beta, rtol=1e-15, what="t = t'/β")
+        fast = motor_loads(loads, motion.qd, gear)
         scaled = plan_ptp(q0, q1, lim, beta)
         q, qd, qdd = scaled.evaluate(tp / beta)
         direct = ID.split(q, qd, qdd)
         tau_m = (direct.tau_I + direct.tau_g + fr.torque(qd)) / gear
         scale = np.abs(tau_m).max()
         assert_close(fast.tau_m, tau_m, rtol=0, atol=1e-9 * scale, what=f"tau_m at beta {beta}")
-        assert_close(fast.omega_m, gear * qd, rtol=0, atol=1e-9 * np.abs(gear * qd).max() + 1e-15,
-                     what=f"omega_m at beta {beta}")  # fmt: skip
+        assert_close(
+            fast.omega_m,
+            gear * qd,
+            rtol=0,
+            atol=1e-9 * np.abs(gear * qd).max() + 1e-15,
+            what=f"omega_m at beta {beta}",
+        )
 
 
 def test_friction_and_motor_side():
@@ -108,7 +121,9 @@ def test_friction_and_motor_side():
     qd = np.array([[0.5, -0.2], [0.0, 0.1]])
     assert_close(fr.torque(qd), [[150 + 150, -120 - 40], [0.0, 120 + 20]], rtol=1e-15, what="(7)")
     split = SplitTorques(np.array([[10.0, 20.0]] * 2), np.array([[100.0, -50.0]] * 2))
-    ml = motor_loads(split, qd, np.array([200.0, 100.0]), fr)
+    loads = joint_loads(split, qd, fr)
+    assert_close(loads.f, fr.torque(qd), rtol=0, what="f")
+    ml = motor_loads(loads, qd, np.array([200.0, 100.0]))
     assert_close(
         ml.tau_m[0], [(10 + 100 + 300) / 200, (20 - 50 - 160) / 100], rtol=1e-15, what="5a"
     )

@@ -28,7 +28,8 @@ def test_import_does_not_pull_rerun_or_matplotlib():
 
 def test_console_script_is_the_run_module(repo_root):
     meta = tomllib.loads((repo_root / "pyproject.toml").read_text())
-    assert meta["project"]["scripts"]["energy-sim"] == "energy_sim.run:console_main"
+    assert meta["project"]["scripts"]["energy-sim"] == "energy_sim.cli:console_main"
+    assert meta["project"]["version"] == energy_sim.__version__
     assert "test" in meta["project"]["optional-dependencies"]
 
 
@@ -57,4 +58,6 @@ def test_models_ship_inside_the_package(repo_root):
         assert (pkg / rel).is_file(), rel
     meta = tomllib.loads((repo_root / "pyproject.toml").read_text())
     assert "*/*.xml" in meta["tool"]["setuptools"]["package-data"]["energy_sim.mjcf"]
-    assert energy_sim.mjcf_dir() == (repo_root / "mjcf").resolve()
+    from energy_sim.paths import mjcf_dir
+
+    assert mjcf_dir() == (repo_root / "mjcf").resolve()

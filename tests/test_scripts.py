@@ -2,26 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 import mujoco
 import numpy as np
 import pytest
+from conftest import load_script
 
-from energy_sim.process_states import write_state_log
-
-
-def _load(repo_root, name):
-    spec = importlib.util.spec_from_file_location(name, repo_root / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+from energy_sim.io.state_log import write_state_log
 
 
 def test_export_models_from_the_cell_scenario(repo_root, tmp_path):
-    export = _load(repo_root, "export_models")
+    export = load_script(repo_root, "export_models")
     out = tmp_path / "export"
     scenario = repo_root / "scenarios" / "welding_cell.yaml"
     assert export.main([str(out), "--scenario", str(scenario)]) == 0
@@ -35,7 +25,7 @@ def test_export_models_from_the_cell_scenario(repo_root, tmp_path):
 
 
 def test_state_log_timings(repo_root, tmp_path, capsys):
-    tool = _load(repo_root, "state_log_timings")
+    tool = load_script(repo_root, "state_log_timings")
     t = np.arange(0, 10.0, 0.5)
     run = t < 8.0
     home = ~run

@@ -6,7 +6,13 @@ power P_ac, as a whole-trace call (:func:`simulate_drive`) or a streaming
 ``step()`` (:class:`DriveChain`).
 """
 
-from energy_sim.drive.brakes import BrakeSchedule, brake_schedule, moving_from_speed
+from energy_sim.drive.brakes import (
+    T_MIN_S,
+    BrakeSchedule,
+    brake_schedule,
+    effective_brake_delay,
+    moving_from_speed,
+)
 from energy_sim.drive.chain import (
     AverageCurrents,
     DriveChain,
@@ -34,11 +40,11 @@ from energy_sim.drive.motor import (
     motor_power,
 )
 from energy_sim.drive.params import DriveParams
-from energy_sim.drive.trace_io import read_trace_csv, trace_columns, write_trace_csv
 
 __all__ = (
     "KR210_INVERTERS",
     "KR210_MOTORS",
+    "T_MIN_S",
     "AverageCurrents",
     "BrakeSchedule",
     "DcBus",
@@ -57,15 +63,13 @@ __all__ = (
     "PowerTrace",
     "RectifierParams",
     "brake_schedule",
+    "effective_brake_delay",
     "energy_ledger",
     "load_losses",
     "motor_constants",
     "motor_power",
     "moving_from_speed",
-    "read_trace_csv",
     "simulate_dc_bus",
     "simulate_drive",
-    "trace_columns",
     "voltage_bounds",
-    "write_trace_csv",
 )

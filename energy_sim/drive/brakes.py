@@ -2,12 +2,13 @@
 
 Wording: Meike (like KUKA) says the brakes are "released" when they *engage*
 (close). γ_br = 1: brakes open, drives on, the motors hold the arm; γ_br = 0:
-brakes closed, drives off, only P_cab is drawn (Meike (34), DESIGN errata).
+brakes closed, drives off, only P_cab is drawn (Meike (34), docs/errata.md).
 
 Rule per sample: the brakes are open while any axis moves and for the delay
-T = max(T_b, T_min) after each motion end, then close; they open again when the
-next motion starts. T_min is the controller's lowest delay (Meike IV-B: t_d =
-0.1 s). With ``dynamic_release_at_end`` the standstill after the *last* motion
+T = max(T_b, T_min) after each motion end (:func:`effective_brake_delay`), then
+close; they open again when the next motion starts. T_min is the controller's
+lowest delay (Meike IV-B: t_d = 0.1 s, :data:`T_MIN_S`). With
+``dynamic_release_at_end`` the standstill after the *last* motion
 of the trace (the wait in the home position, where the next standstill is
 known) uses T_min instead of T_b (Meike O3/O6). A leading standstill before the
 first motion has the brakes closed. One switching cycle = one closing.
@@ -21,7 +22,29 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.exceptions import DriveError, ParameterError, check_non_negative, check_positive
+from energy_sim.checks import check_non_negative, check_positive
+from energy_sim.exceptions import DriveError, ParameterError
+
+#: The controller's lowest brake delay t_d [s] (Meike IV-B, dynamic release): the one
+#: home of this number; every default T_min elsewhere refers to it.
+T_MIN_S = 0.1
+
+
+def effective_brake_delay(T_b_s: float, T_min_s: float = T_MIN_S) -> float:
+    """max(T_b, T_min) [s]: delays below the controller minimum are raised to it.
+
+    ``T_b_s = inf``: the brakes never close. The brake rule of Meike (35): the
+    brakes are open while any axis moves and for this delay after each
+    motion end, then closed until the next motion starts.
+    """
+    check_non_negative("T_min_s", T_min_s, "s")
+    try:
+        T_b = float(T_b_s)
+    except (TypeError, ValueError):
+        T_b = math.nan
+    if math.isnan(T_b) or T_b < 0:
+        raise ParameterError(f"T_b_s = {T_b_s!r} s: must be >= 0 (inf = never close)")
+    return max(T_b, float(T_min_s))
 
 
 class BrakeSchedule(NamedTuple):
@@ -46,7 +69,7 @@ def brake_schedule(
     dt_s: float | ArrayLike,
     T_b_s: float,
     *,
-    T_min_s: float = 0.1,
+    T_min_s: float = T_MIN_S,
     dynamic_release_at_end: bool = False,
 ) -> BrakeSchedule:
     """γ_br per sample from ``moving`` (N,) bool (any axis in motion).
@@ -62,13 +85,12 @@ def brake_schedule(
     if mv.ndim != 1:
         raise DriveError(f"moving: expected shape (N,), got {mv.shape}")
     if np.ndim(dt_s) == 1:
-        return _brake_schedule_steps(mv, np.asarray(dt_s, dtype=float), T_b_s, T_min_s,
-                                     dynamic_release_at_end)  # fmt: skip
+        return _brake_schedule_steps(
+            mv, np.asarray(dt_s, dtype=float), T_b_s, T_min_s, dynamic_release_at_end
+        )
     check_positive("dt_s", dt_s, "s")
-    check_non_negative("T_min_s", T_min_s, "s")
     N = mv.shape[0]
-    _hold_samples("T_b_s", T_b_s, dt_s, N)  # validates T_b itself
-    n_hold = _hold_samples("T_b_s", max(T_b_s, T_min_s), dt_s, N)
+    n_hold = _hold_samples("T_b_s", effective_brake_delay(T_b_s, T_min_s), dt_s, N)
     idx = np.arange(N)
     last = np.maximum.accumulate(np.where(mv, idx, -1))  # last moving sample so far
     hold = np.full(N, n_hold)
@@ -89,14 +111,12 @@ def _brake_schedule_steps(
     N = mv.shape[0]
     if steps.shape != (N,) or not (np.all(np.isfinite(steps)) and np.all(steps > 0)):
         raise DriveError(f"dt_s: expected {N} steps > 0, got shape {steps.shape}")
-    check_non_negative("T_min_s", T_min_s, "s")
-    if T_b_s != T_b_s or T_b_s < 0:
-        raise ParameterError(f"T_b_s = {T_b_s!r} s: must be >= 0 (inf = never close)")
+    delay = effective_brake_delay(T_b_s, T_min_s)
     start = np.concatenate(([0.0], np.cumsum(steps[:-1])))
     idx = np.arange(N)
     last = np.maximum.accumulate(np.where(mv, idx, -1))  # last moving sample so far
     t_end = np.where(last >= 0, start[np.minimum(last + 1, N - 1)], np.inf)  # motion end
-    hold = np.full(N, max(T_b_s, T_min_s))
+    hold = np.full(N, delay)
     if dynamic and mv.any():
         hold[last[-1] + 1 :] = T_min_s
     # tolerance as in the uniform rule: 0.1 s after an end at 1 ms steps is 100 samples

@@ -1,12 +1,12 @@
 """The drive chain of one robot: motor torque and speed in, grid power P_ac out.
 
-Two faces over one implementation (``../shared/DESIGN.md``): :func:`simulate_drive`
+Two faces over one implementation: :func:`simulate_drive`
 evaluates a whole trace (sweeps), :class:`DriveChain` advances one step at a
 time (coupling in a MuJoCo step loop or the Gymnasium env). Both call the same
 per-sample functions below and the same DC-bus arithmetic, so they agree to
 rounding (in practice bit for bit).
 
-Brakes closed (γ_br = 0) means drives off (Meike (34), DESIGN errata): the
+Brakes closed (γ_br = 0) means drives off (Meike (34), see docs/errata.md): the
 motors, inverters, rectifier and brake coils draw nothing and the bus is held;
 every gated signal in the outputs is already multiplied by γ_br, so
 P_ac = P_rec + P_br + P_cab.
@@ -75,6 +75,8 @@ class PowerTrace:
     P_add: Array  #: (N, n) additional losses [W], Meike (20)
     P_inv_loss: Array  #: (N, n) inverter load-dependent losses [W], Meike (22)
     I_ph: Array  #: (N, n) signed phase current [A], Meike (16)
+    tau_m: Array  #: (N, n) motor torque as driven [N·m]: zero with the brakes closed (34)
+    omega_m: Array  #: (N, n) motor speed [rad/s] (zero with the brakes closed)
     W_C0: float  #: capacitor energy before the first sample [J], Meike (28)
     avg: AverageCurrents  #: average currents used in (22)/(33)
     bus_final: DcBusState  #: bus state after the last sample
@@ -115,6 +117,8 @@ class DriveSample(NamedTuple):
     P_add: Array
     P_inv_loss: Array
     I_ph: Array
+    tau_m: Array
+    omega_m: Array
     I_ph_avg: Array
     I_dc_avg: float
 
@@ -147,10 +151,11 @@ class _Consts:
 # --- per-sample stages shared by both faces: per-axis arrays are (n,) or (n, N) --------
 
 
-def _motors(a: _AxisConsts, tau: Array, omega: Array, on: Array | bool) -> MotorPower:
-    if on is not True:  # drives off: no torque, no current (the brake holds the arm)
-        tau, omega = np.where(on, tau, 0.0), np.where(on, omega, 0.0)
-    return motor_power(a.motor, tau, omega)  # Meike (16)-(21)
+def _gate(tau: Array, omega: Array, on: Array | bool) -> tuple[Array, Array]:
+    """The one home of the brake gating of τ_m, ω_m: drives off with the brakes closed (34)."""
+    if on is True:
+        return tau, omega
+    return np.where(on, tau, 0.0), np.where(on, omega, 0.0)  # the brake holds the arm
 
 
 def _inverters(a: _AxisConsts, mp: MotorPower, I_avg: Array, on: Array | bool) -> Array:
@@ -227,7 +232,8 @@ def simulate_drive(
     steps = step_array(dt_s, N)
     uniform = steps.ndim == 0
     # Axis-major (n, N) storage: per-axis constants broadcast as contiguous rows.
-    mp = _motors(c.col, np.ascontiguousarray(tau.T), np.ascontiguousarray(omega.T), on)
+    tau_T, omega_T = _gate(np.ascontiguousarray(tau.T), np.ascontiguousarray(omega.T), on)
+    mp = motor_power(c.col.motor, tau_T, omega_T)  # Meike (16)-(21)
     # averages over time: plain sample means on a uniform grid, else Δt-weighted
     weight = np.ones(N) if uniform else steps
     count = np.cumsum(weight)
@@ -259,15 +265,35 @@ def simulate_drive(
     P_rec_loss, P_rec, P_br, P_ac = _grid(c, bus.P_dc, bus.I_dc, I_dc_avg, on)
     return PowerTrace(
         t=t0_s + (float(steps) * np.arange(N) if uniform else _start_times(steps)),
-        dt=float(steps) if uniform else steps, P_ac=P_ac, P_rec=P_rec,
-        P_rec_loss=P_rec_loss, P_dc=bus.P_dc, P_C=bus.P_C, P_D=bus.P_D, P_inv=P_inv,
-        P_br=np.broadcast_to(P_br, (N,)).copy(), P_cab=np.full(N, c.P_cab), U_dc=bus.U_dc,
-        U_C=bus.U_C, W_C=bus.W_C, I_dc=bus.I_dc, gamma_br=g, gamma_D=bus.gamma_D,
-        P_m=mp.P_m.T, P_mel=mp.P_mel.T, P_Cu=mp.P_Cu.T, P_Fe=mp.P_Fe.T, P_add=mp.P_add.T,
-        P_inv_loss=P_inv_loss.T, I_ph=mp.I_ph.T, W_C0=bus.W_C0,
+        dt=float(steps) if uniform else steps,
+        P_ac=P_ac,
+        P_rec=P_rec,
+        P_rec_loss=P_rec_loss,
+        P_dc=bus.P_dc,
+        P_C=bus.P_C,
+        P_D=bus.P_D,
+        P_inv=P_inv,
+        P_br=np.broadcast_to(P_br, (N,)).copy(),
+        P_cab=np.full(N, c.P_cab),
+        U_dc=bus.U_dc,
+        U_C=bus.U_C,
+        W_C=bus.W_C,
+        I_dc=bus.I_dc,
+        gamma_br=g,
+        gamma_D=bus.gamma_D,
+        P_m=mp.P_m.T,
+        P_mel=mp.P_mel.T,
+        P_Cu=mp.P_Cu.T,
+        P_Fe=mp.P_Fe.T,
+        P_add=mp.P_add.T,
+        P_inv_loss=P_inv_loss.T,
+        I_ph=mp.I_ph.T,
+        tau_m=tau_T.T,
+        omega_m=omega_T.T,
+        W_C0=bus.W_C0,
         avg=AverageCurrents(I_avg[:, 0] if I_avg.shape[1] == 1 else I_avg.T, I_dc_avg),
         bus_final=bus.final,
-    )  # fmt: skip
+    )
 
 
 def _start_times(steps: Array) -> Array:
@@ -320,7 +346,8 @@ class DriveChain:
         if gamma_br not in (0, 1):
             raise DriveError(f"gamma_br = {gamma_br!r}: must be 0 or 1")
         on: bool = bool(gamma_br)
-        mp = _motors(c.row, tau, omega, on)
+        tau, omega = _gate(tau, omega, on)
+        mp = motor_power(c.row.motor, tau, omega)  # Meike (16)-(21)
         self._count += 1
         if isinstance(self._avg, AverageCurrents):
             I_avg = np.asarray(self._avg.I_ph_A, dtype=float)
@@ -337,10 +364,33 @@ class DriveChain:
             I_dc_avg = self._sum_dc / float(self._count)
         P_rec_loss, P_rec, P_br, P_ac = _grid(c, b.P_dc, b.I_dc, I_dc_avg, on)
         return DriveSample(
-            float(P_ac), float(P_rec), float(P_rec_loss), b.P_dc, b.P_C, b.P_D, P_inv,
-            float(P_br), c.P_cab, b.U_dc, b.U_C, b.W_C, b.I_dc, int(on), b.gamma_D, mp.P_m,
-            mp.P_mel, mp.P_Cu, mp.P_Fe, mp.P_add, P_inv_loss, mp.I_ph, I_avg, I_dc_avg,
-        )  # fmt: skip
+            float(P_ac),
+            float(P_rec),
+            float(P_rec_loss),
+            b.P_dc,
+            b.P_C,
+            b.P_D,
+            P_inv,
+            float(P_br),
+            c.P_cab,
+            b.U_dc,
+            b.U_C,
+            b.W_C,
+            b.I_dc,
+            int(on),
+            b.gamma_D,
+            mp.P_m,
+            mp.P_mel,
+            mp.P_Cu,
+            mp.P_Fe,
+            mp.P_add,
+            P_inv_loss,
+            mp.I_ph,
+            tau,
+            omega,
+            I_avg,
+            I_dc_avg,
+        )
 
     def collect(self, samples: Sequence[DriveSample], t0_s: float = 0.0) -> PowerTrace:
         """Stack the samples of one run of this chain (from its start) into a PowerTrace."""
@@ -351,9 +401,16 @@ class DriveChain:
         running = not isinstance(self._avg, AverageCurrents)
         avg = AverageCurrents(col["I_ph_avg"], col["I_dc_avg"]) if running else self._avg
         return PowerTrace(
-            t=t0_s + self.dt * np.arange(N), dt=self.dt,
-            gamma_br=col["gamma_br"].astype(np.int8), gamma_D=col["gamma_D"].astype(np.int8),
-            W_C0=self._W_C0, avg=avg, bus_final=self._bus.state,
-            **{f: col[f] for f in DriveSample._fields
-               if f not in ("gamma_br", "gamma_D", "I_ph_avg", "I_dc_avg")},
-        )  # fmt: skip
+            t=t0_s + self.dt * np.arange(N),
+            dt=self.dt,
+            gamma_br=col["gamma_br"].astype(np.int8),
+            gamma_D=col["gamma_D"].astype(np.int8),
+            W_C0=self._W_C0,
+            avg=avg,
+            bus_final=self._bus.state,
+            **{
+                f: col[f]
+                for f in DriveSample._fields
+                if f not in ("gamma_br", "gamma_D", "I_ph_avg", "I_dc_avg")
+            },
+        )

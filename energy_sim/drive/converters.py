@@ -20,8 +20,8 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.exceptions import ParameterError, check_non_negative, check_positive
-from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
+from energy_sim.checks import SCHEMA_CONFIG, check_non_negative, check_positive
+from energy_sim.exceptions import ParameterError
 
 
 def _check_share(name: str, value: float) -> None:
@@ -40,7 +40,7 @@ class InverterParams:
         k_igbt: share of P_inv,loss,N that scales with I_ph² (rest: fan), in [0, 1].
     """
 
-    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+    __pydantic_config__: ClassVar = SCHEMA_CONFIG
 
     P_loss_N_W: float
     I_N_A: float
@@ -56,7 +56,7 @@ class InverterParams:
 class RectifierParams:
     """Rated load-dependent losses of the diode rectifier, Meike (33) with the law of (22).
 
-    Defaults: KR C2 heavy-duty connected load 13.5 kVA (kr210_reference.md §5,
+    Defaults: KR C2 heavy-duty connected load 13.5 kVA (docs/kr210_parameters.md §5,
     SEC) over U_dc,d = 540.2 V gives I_rec,N ≈ 25 A (DER); rectifier efficiency
     0.98 (§8, GUESS) gives P_rec,loss,N = (1/0.98 − 1)·540.2 V·25 A ≈ 276 W (DER).
 
@@ -66,7 +66,7 @@ class RectifierParams:
         k_rec: share of P_rec,loss,N that scales with I_dc², in [0, 1].
     """
 
-    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+    __pydantic_config__: ClassVar = SCHEMA_CONFIG
 
     P_loss_N_W: float = 275.6  # DER: (1/0.98 − 1)·540.2 V·25 A, see above
     I_N_A: float = 25.0  # DER: 13.5 kVA / 540 V (§5 SEC)

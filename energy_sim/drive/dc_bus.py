@@ -1,6 +1,6 @@
 """Shared DC bus with capacitor and brake chopper, Meike (24)-(32) with (25) reconstructed.
 
-Reconstruction of the missing (25) (``../shared/DESIGN.md``, "Seed errata"):
+Reconstruction of the missing (25) (docs/derivations.md, "DC bus"):
 the capacitor energy W_C = ½·C_dc·U_C² never falls below W_d = ½·C_dc·U_dc,d²
 (the diode bridge conducts there). Per step j, with the load L = P_inv + P_D:
 
@@ -35,8 +35,8 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.exceptions import DriveError, ParameterError, check_fraction, check_positive
-from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
+from energy_sim.checks import SCHEMA_CONFIG, check_fraction, check_positive
+from energy_sim.exceptions import DriveError, ParameterError
 
 _MIN_CHUNK = 64  # samples looked ahead after a chopper stretch (doubles while quiet)
 
@@ -55,9 +55,9 @@ class DcBusParams:
         d_chopper: duty cycle d of the chopper switch while on, in (0, 1].
     """
 
-    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+    __pydantic_config__: ClassVar = SCHEMA_CONFIG
 
-    U_ph_V: float = 400.0  # kr210_reference.md §5/§8: KR C2 3×400 V (SEC)
+    U_ph_V: float = 400.0  # docs/kr210_parameters.md §5/§8: KR C2 3×400 V (SEC)
     f_Hz: float = 50.0  # §8: 50 Hz (SEC)
     C_dc_F: float = 2.5e-3  # §8: "≈ 2–3 mF" (GUESS), mid value
     U_on_V: float = 750.0  # §8: "on at ≈ 750 V" (GUESS)
@@ -229,8 +229,9 @@ def simulate_dc_bus(
     j, chunk = 0, N
     while j < N:
         if en[j] and (gD or S - m >= k.E_on):  # chopper stretch: scalar loop
-            S, m, gD, P_D = _advance(k, S, m, gD, float(P[j]), True,
-                                     None if dts is None else float(dts[j]))  # fmt: skip
+            S, m, gD, P_D = _advance(
+                k, S, m, gD, float(P[j]), True, None if dts is None else float(dts[j])
+            )
             S_out[j], m_out[j], gD_out[j], PD_out[j] = S, m, gD, P_D
             j += 1
             continue
@@ -256,9 +257,17 @@ def simulate_dc_bus(
     E_prev = np.concatenate(([st.S_J - st.m_J], (S_out - m_out)[:-1]))
     U_dc, U_C, W_C, P_dc, P_C, I_dc = _outputs(k, S_out, m_out, m_prev, E_prev, dts)
     return DcBusTrace(
-        U_dc=U_dc, U_C=U_C, W_C=W_C, P_dc=P_dc, P_C=P_C, P_D=PD_out, I_dc=I_dc,
-        gamma_D=gD_out, W_C0=k.W_d + (st.S_J - st.m_J), final=DcBusState(S, m, gD),
-    )  # fmt: skip
+        U_dc=U_dc,
+        U_C=U_C,
+        W_C=W_C,
+        P_dc=P_dc,
+        P_C=P_C,
+        P_D=PD_out,
+        I_dc=I_dc,
+        gamma_D=gD_out,
+        W_C0=k.W_d + (st.S_J - st.m_J),
+        final=DcBusState(S, m, gD),
+    )
 
 
 def step_array(dt_s: float | ArrayLike, N: int) -> np.ndarray:

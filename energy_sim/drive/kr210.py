@@ -1,4 +1,4 @@
-"""KR210-class default drive parameters, from ``../shared/data/kr210_reference.md``.
+"""KR210-class default drive parameters, from ``docs/kr210_parameters.md``.
 
 KUKA publishes no motor or DC-link data for the KR 210 (§4b, §5: "not found"),
 so the per-axis motor rows are the GUESS values of §8; what is computed from

@@ -22,8 +22,8 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.exceptions import ParameterError, check_fraction, check_non_negative, check_positive
-from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
+from energy_sim.checks import SCHEMA_CONFIG, check_fraction, check_non_negative, check_positive
+from energy_sim.exceptions import ParameterError
 
 _RPM = 2.0 * math.pi / 60.0
 
@@ -48,7 +48,7 @@ class MotorParams:
         k_eta_add: additional-loss factor k_η,add (IEC 60034-30, Meike (15)).
     """
 
-    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+    __pydantic_config__: ClassVar = SCHEMA_CONFIG
 
     tau_N_Nm: float
     n_N_rpm: float

@@ -9,12 +9,12 @@ from __future__ import annotations
 import dataclasses
 from typing import ClassVar
 
+from energy_sim.checks import SCHEMA_CONFIG, check_non_negative
 from energy_sim.drive.converters import InverterParams, RectifierParams
 from energy_sim.drive.dc_bus import DcBusParams
 from energy_sim.drive.kr210 import KR210_INVERTERS, KR210_MOTORS, P_CAB_W
 from energy_sim.drive.motor import MotorParams
-from energy_sim.exceptions import ParameterError, check_non_negative
-from energy_sim.scenario.base import STRICT_DATACLASS_CONFIG
+from energy_sim.exceptions import ParameterError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,7 +29,7 @@ class DriveParams:
         P_cab_W: cabinet power P_cab, always drawn [W], Meike (34).
     """
 
-    __pydantic_config__: ClassVar = STRICT_DATACLASS_CONFIG
+    __pydantic_config__: ClassVar = SCHEMA_CONFIG
 
     motors: tuple[MotorParams, ...] = KR210_MOTORS
     inverters: tuple[InverterParams, ...] = KR210_INVERTERS

@@ -4,7 +4,7 @@ Not a dynamics model: each axis is a rigid motor-side inertia with a constant
 gravity torque and linear friction (Meike (7), motor side), driven through
 point-to-point moves with a cycloidal speed profile and standstills between
 them. The numbers are estimates sized so that the peaks match a KR210-class
-drive (kr210_reference.md §8): motor speeds up to ~450 rad/s (n_max 4500 rpm),
+drive (docs/kr210_parameters.md §8): motor speeds up to ~450 rad/s (n_max 4500 rpm),
 reflected inertias J_link/G² + J_rotor ≈ 4-12·10⁻³ kg·m², gravity torques of
 the balanced A2 and of A3 near their rated torques.
 """
@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from energy_sim.exceptions import check_positive
+from energy_sim.checks import check_positive
 
 #: estimates per axis (motor side): inertia [kg m²], gravity [N m], Coulomb [N m],
 #: viscous [N m s/rad]; §8 rotor inertias + link inertia / G², §8 friction / G.

@@ -76,4 +76,14 @@ def load_scenario(path: str | Path) -> Scenario:
     return Scenario(spec=spec, path=path.resolve(), name=spec.name or path.stem)
 
 
-__all__ = ("Scenario", "load_scenario", "schemas")
+from energy_sim.scenario.build import build, build_axis, build_cell, build_robot  # noqa: E402
+
+__all__ = (
+    "Scenario",
+    "build",
+    "build_axis",
+    "build_cell",
+    "build_robot",
+    "load_scenario",
+    "schemas",
+)

@@ -1,9 +1,11 @@
 """Scenario schema plumbing: strict models, YAML loading, one-line errors.
 
 Every scenario section is either a pydantic model derived from
-:class:`StrictModel` or a frozen stdlib dataclass that validates itself in
-``__post_init__`` (raising :class:`~energy_sim.exceptions.ParameterError`); in
-both cases unknown keys are rejected. :func:`format_validation_error` turns
+:class:`StrictModel` or one of the physics layer's frozen dataclasses, which
+validate themselves in ``__post_init__`` (raising
+:class:`~energy_sim.exceptions.ParameterError`) and carry
+``energy_sim.checks.SCHEMA_CONFIG``; in both cases unknown keys are rejected.
+This is the only layer that imports pydantic and PyYAML. :func:`format_validation_error` turns
 pydantic's error list into one line that names the key path, the value and
 what is allowed.
 """
@@ -21,9 +23,6 @@ import yaml
 from pydantic import BaseModel, ConfigDict
 
 from energy_sim.exceptions import ScenarioError
-
-#: pydantic config for stdlib dataclasses used as scenario sections.
-STRICT_DATACLASS_CONFIG = ConfigDict(extra="forbid")
 
 
 class StrictModel(BaseModel):
@@ -146,6 +145,9 @@ def _union_members(node: Any) -> list[Any]:
 def _tags_of(member: Any) -> list[str]:
     if isinstance(member, type) and issubclass(member, BaseModel) and "type" in member.model_fields:
         return [str(a) for a in typing.get_args(member.model_fields["type"].annotation)]
+    if dataclasses.is_dataclass(member):
+        hint = typing.get_type_hints(member).get("type")
+        return [str(a) for a in typing.get_args(hint)] if hint is not None else []
     return []
 
 

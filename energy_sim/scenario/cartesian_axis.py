@@ -7,8 +7,8 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
-from energy_sim.axis_study import TestT1Config, TestTConfig
-from energy_sim.cartesian_axis import AxisMotionLimits, AxisParams
+from energy_sim.axis.model import AxisMotionLimits, AxisParams
+from energy_sim.axis.study import TestT1Config, TestTConfig
 from energy_sim.scenario.base import StrictModel
 
 DEFAULT_MODEL = ("cartesian_axis", "scene.xml")

@@ -3,13 +3,35 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, PrivateAttr, field_validator, model_validator
 
-from energy_sim.program import ProgramSpec
-from energy_sim.robot_program import RobotSpec
+from energy_sim.motion.program import HomeStep, ProgramSpec, PtpStep, StandstillStep
+from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
+
+#: A program step; ``type:`` selects the kind (tagged union).
+Step = Annotated[PtpStep | StandstillStep | HomeStep, Field(discriminator="type")]
+
+
+class ProgramSchema(StrictModel):
+    """A program: named joint poses [deg] and its steps; ``spec`` is the physics object."""
+
+    poses_deg: dict[str, tuple[float, ...]]
+    home_pose: str = "home"
+    steps: tuple[Step, ...]
+    _spec: ProgramSpec = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _build(self) -> ProgramSchema:
+        self._spec = ProgramSpec(self.poses_deg, self.steps, self.home_pose)
+        return self
+
+    @property
+    def spec(self) -> ProgramSpec:
+        """The validated :class:`~energy_sim.motion.program.ProgramSpec`."""
+        return self._spec
 
 
 class RobotProgramScenario(StrictModel):
@@ -18,9 +40,9 @@ class RobotProgramScenario(StrictModel):
     kind: Literal["robot_program"]
     name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
-    robot: RobotSpec = RobotSpec()
-    program: ProgramSpec
-    dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.program)
+    robot: RobotParams = RobotParams()
+    program: ProgramSchema
+    dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.motion.program)
     hold_until_s: float | None = None  # wait at home until this time [s], e.g. the cycle end
 
     @field_validator("dt_s")

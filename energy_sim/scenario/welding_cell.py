@@ -7,9 +7,10 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from energy_sim.program import ProgramSpec
-from energy_sim.robot_program import RobotSpec
+from energy_sim.cell.study import StudySettings
+from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
+from energy_sim.scenario.robot_program import ProgramSchema
 
 
 class CellRobotSpec(StrictModel):
@@ -17,15 +18,28 @@ class CellRobotSpec(StrictModel):
 
     base_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     base_yaw_deg: float = 0.0
-    robot: RobotSpec = RobotSpec()
-    program: ProgramSpec
+    robot: RobotParams = RobotParams()
+    program: ProgramSchema
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_brakes(cls, data: Any) -> Any:
+        if isinstance(data, dict) and isinstance(data.get("robot"), dict):
+            if "brakes" in data["robot"]:
+                raise ValueError(
+                    "robot.brakes: not used in a welding cell — the strategies O1-O6 set T_b "
+                    "(20 s, 5 s, 0.1 s); remove the key"
+                )
+        return data
 
     @model_validator(mode="after")
-    def _no_brakes(self) -> CellRobotSpec:
-        if "brakes" in self.robot.model_fields_set:
+    def _home_override(self) -> CellRobotSpec:
+        steps = self.program.spec.steps
+        if steps[-1].override != 1.0:
             raise ValueError(
-                "robot.brakes: not used in a welding cell — the strategies O1-O6 set T_b "
-                "(20 s, 5 s, 0.1 s); remove the key"
+                f"program.steps[{len(steps) - 1}].override = {steps[-1].override!r}: not used in "
+                "a welding cell — the study chooses the override of the move home (O1-O3 at 1, "
+                "O4-O6 at beta_opt); remove the key"
             )
         return self
 
@@ -72,19 +86,35 @@ class WeldingCellScenario(StrictModel):
         return value
 
     def placements(self) -> tuple:
-        """The robots as :class:`~energy_sim.cell_model.RobotPlacement` (base, payload).
+        """The robots as :class:`~energy_sim.cell.layout.RobotPlacement` (base, payload).
 
         Every robot may use its whole A1 range (the programs' poses are what
         the clearance check looks at).
         """
-        from energy_sim.cell_model import RobotPlacement
+        from energy_sim.cell.layout import RobotPlacement
 
         return tuple(
-            RobotPlacement(name, pos_m=r.base_pos_m, yaw_deg=r.base_yaw_deg,
-                           payload=r.robot.payload, balancer=r.robot.balancer,
-                           a1_sector_deg=(-185.0, 185.0))
+            RobotPlacement(
+                name,
+                pos_m=r.base_pos_m,
+                yaw_deg=r.base_yaw_deg,
+                payload=r.robot.payload,
+                balancer=r.robot.balancer,
+                a1_sector_deg=(-185.0, 185.0),
+            )
             for name, r in self.robots.items()
-        )  # fmt: skip
+        )
+
+    def study_settings(self) -> StudySettings:
+        """The :class:`~energy_sim.cell.study.StudySettings` of this scenario."""
+        w = self.brake_wear
+        return StudySettings(
+            grid_step=self.beta_grid_step,
+            production_h_per_year=w.production_hours_per_year,
+            warranty_cycles=w.warranty_cycles,
+            lifetime_years=w.lifetime_years,
+            workers=self.workers,
+        )
 
     @model_validator(mode="after")
     def _steps_agree(self) -> WeldingCellScenario:

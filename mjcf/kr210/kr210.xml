@@ -1,9 +1,9 @@
 <!--
   KUKA KR 210-class robot (KR 210 R2700-2 / prime kinematics), Meike et al. 2014.
   Every number is derived in README.md beside this file; derived values are
-  printed by scripts/derive_kr210_params.py from ../../shared/data/kr210_reference.md.
+  printed by scripts/derive_kr210_params.py from ../../docs/kr210_parameters.md.
 
-  Frames (ROS-Industrial convention, kr210_reference.md §1a): at the zero pose
+  Frames (ROS-Industrial convention, docs/kr210_parameters.md §1a): at the zero pose
   every body frame is parallel to the world, the upper arm and forearm point
   along +x, and the joint values equal KUKA's A1..A6 (A1, A4, A6 turn about -z/-x).
   Link inertials are the kroshu R2700-2 URDF values (URDF-K, CAD-derived),
@@ -155,7 +155,7 @@
   </actuator>
 
   <custom>
-    <!-- Axis speed limits A1..A6 [rad/s] (kr210_reference.md §1b, DS via URDF);
+    <!-- Axis speed limits A1..A6 [rad/s] (docs/kr210_parameters.md §1b, DS via URDF);
          energy_sim.robot.KR210_LIMITS holds the same plus a_max, j_max (GUESS). -->
     <numeric name="v_max" data="2.14675498 2.00712864 1.954768762 3.124139361 3.001966313 3.822271062"/>
   </custom>

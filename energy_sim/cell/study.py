@@ -1,0 +1,263 @@
+"""Meike Sec. IV-B for a cell: β_opt per robot and T_b, strategies O1-O6, brake wear.
+
+For each robot and each brake delay of the strategies (20 s, 5 s, dynamic
+0.1 s) the energy signature E_k(β) is evaluated over β_valid (and into the
+forbidden zone, for the figures) and its global minimum β_opt found (51) with
+:func:`~energy_sim.cell.timing.find_beta_opt` — the kink where T_b = t_r
+(Meike (49)) is a grid node, so the two local minima of R2 at T_b = 20 s are
+both seen. O1-O3 are the signatures at β = 1, O4-O6 at β_opt; the cell's
+energy is the sum over the robots (42).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from energy_sim.cell.period import Cell, PeriodRun
+from energy_sim.cell.timing import (
+    LIFETIME_YEARS,
+    STRATEGIES,
+    WARRANTY_CYCLES,
+    BetaOptimum,
+    BrakeWear,
+    brake_wear,
+    find_beta_opt,
+)
+from energy_sim.checks import SCHEMA_CONFIG, check_positive
+from energy_sim.exceptions import ParameterError
+
+#: The β_opt search refines this many of the coarse grid's lowest local minima,
+#: each on a 0.5 % grid first (Meike (51) "to a resolution of 0.5 % or better").
+CANDIDATES = 3
+FINE_RESOLUTION = 0.005
+
+#: Brake delays [s] of the strategies, in the order of Table II's columns.
+BRAKE_DELAYS_S: tuple[float, ...] = tuple(dict.fromkeys(s.T_b_s for s in STRATEGIES))
+
+
+@dataclass
+class RobotStudy:
+    """One robot's results; energies in J, β as fractions."""
+
+    name: str
+    usage: float
+    beta_min: float
+    t_c_s: float
+    t_h_s: float
+    t_ah_s: float
+    beta_opt: dict[float, BetaOptimum] = field(default_factory=dict)  # by T_b
+    signature: dict[float, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    runs: dict[str, PeriodRun] = field(default_factory=dict)  # by strategy name
+    wear: dict[str, BrakeWear] = field(default_factory=dict)  # by strategy name
+
+    def change_pct(self, strategy: str) -> float:
+        """Change of energy against O1 [%], as in Table III (negative: less energy)."""
+        ref = self.runs["O1"].E_J
+        return 100.0 * (self.runs[strategy].E_J - ref) / ref
+
+    def saving_pct(self, strategy: str) -> float:
+        """Energy saved against O1 [%] (positive: less energy) = −change."""
+        return -self.change_pct(strategy)
+
+
+@dataclass
+class CellStudy:
+    """The cell's results: per robot, and the sums of Meike (42)."""
+
+    t_gc_s: float
+    t_t_s: float
+    robots: list[RobotStudy]
+    evaluations: int
+
+    def cell_energy_J(self, strategy: str) -> float:
+        return sum(r.runs[strategy].E_J for r in self.robots)
+
+    def cell_change_pct(self, strategy: str) -> float:
+        """The cell's change of energy against O1 [%] (Table III, negative: saved)."""
+        ref = self.cell_energy_J("O1")
+        return 100.0 * (self.cell_energy_J(strategy) - ref) / ref
+
+    def cell_saving_pct(self, strategy: str) -> float:
+        """The cell's saving against O1 [%] (positive: saved)."""
+        return -self.cell_change_pct(strategy)
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """Settings of the O1-O6 study of a cell (the ``welding_cell`` scenario keys)."""
+
+    __pydantic_config__ = SCHEMA_CONFIG
+
+    grid_step: float = 0.02  #: coarse β grid of the β_opt search
+    production_h_per_year: float = 5000.0  #: estimate: two shifts, 250 days
+    warranty_cycles: float = float(WARRANTY_CYCLES)  #: Meike IV-B, [33]
+    lifetime_years: float = LIFETIME_YEARS  #: Meike IV-B
+    workers: int = 1  #: processes for the β searches (fork)
+
+    def __post_init__(self) -> None:
+        check_positive("grid_step", self.grid_step)
+        if self.grid_step > 0.1:
+            raise ParameterError(f"grid_step = {self.grid_step!r}: must be <= 0.1")
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int):
+            raise ParameterError(f"workers = {self.workers!r}: must be an integer in [1, 64]")
+        if not 1 <= self.workers <= 64:
+            raise ParameterError(f"workers = {self.workers!r}: must be an integer in [1, 64]")
+        brake_wear(
+            0,
+            1.0,
+            self.production_h_per_year,
+            limit_cycles=self.warranty_cycles,
+            lifetime_years=self.lifetime_years,
+        )  # validates the three
+
+
+@dataclass
+class CellSetup:
+    """A cell ready to study (what a ``welding_cell`` scenario builds)."""
+
+    cell: Cell
+    settings: StudySettings = field(default_factory=StudySettings)
+
+    def run(self, progress: Callable[[str], None] | None = None) -> CellStudy:
+        """:func:`run_cell_study` with this setup's settings."""
+        s = self.settings
+        return run_cell_study(
+            self.cell,
+            s.grid_step,
+            production_h_per_year=s.production_h_per_year,
+            warranty_cycles=s.warranty_cycles,
+            lifetime_years=s.lifetime_years,
+            progress=progress,
+            workers=s.workers,
+        )
+
+
+def run_cell_study(
+    cell: Cell,
+    grid_step: float = 0.02,
+    forbidden_points: int = 8,
+    production_h_per_year: float = 5000.0,
+    warranty_cycles: float = float(WARRANTY_CYCLES),
+    lifetime_years: float = LIFETIME_YEARS,
+    progress: Callable[[str], None] | None = None,
+    workers: int = 1,
+) -> CellStudy:
+    """All of Meike Sec. IV-B for ``cell``; ``progress`` is told each finished step.
+
+    ``grid_step``: β grid of the search (Brent then refines to grid_step/100);
+    ``workers`` > 1 runs the (robot, T_b) searches in forked processes (same
+    numbers: each search is deterministic and independent).
+    """
+    tm = cell.timing
+    tasks = [(k, T_b) for k in range(len(cell.robots)) for T_b in BRAKE_DELAYS_S]
+    args = [(k, T_b, grid_step, forbidden_points) for k, T_b in tasks]
+    results: dict[tuple[int, float], tuple[BetaOptimum, np.ndarray, np.ndarray]] = {}
+    for (k, T_b), res in zip(tasks, _searches(cell, args, workers), strict=True):
+        results[(k, T_b)] = res
+        if progress:
+            progress(f"{cell.robots[k].name} T_b = {T_b:g} s: beta_opt = {100 * res[0].beta:.1f} %")
+    robots, total = [], 0
+    for k, robot in enumerate(cell.robots):
+        rs = RobotStudy(
+            robot.name,
+            tm.usage[k],
+            tm.beta_min[k],
+            robot.timing.t_c_s,
+            robot.timing.t_h_s,
+            tm.t_ah_s[k],
+        )
+        for T_b in BRAKE_DELAYS_S:
+            opt, betas, energies = results[(k, T_b)]
+            rs.beta_opt[T_b] = opt
+            rs.signature[T_b] = (betas, energies)
+            total += len(betas)
+        for s in STRATEGIES:
+            beta = rs.beta_opt[s.T_b_s].beta if s.optimise_beta else 1.0
+            run = robot.period(beta, s.T_b_s, tm)
+            rs.runs[s.name] = run
+            rs.wear[s.name] = brake_wear(
+                run.brake_cycles,
+                run.period_s,
+                production_h_per_year,
+                limit_cycles=warranty_cycles,
+                lifetime_years=lifetime_years,
+            )
+        robots.append(rs)
+    return CellStudy(tm.t_gc_s, tm.t_t_s, robots, total)
+
+
+_CELL: Cell | None = None
+
+
+def _searches(cell: Cell, args: list[tuple], workers: int):
+    """The β searches in order, in this process or in forked workers."""
+    if workers <= 1 or len(args) <= 1:
+        for a in args:
+            yield _search(cell, *a)
+        return
+    import multiprocessing
+
+    global _CELL
+    _CELL = cell  # inherited by the forked workers, not pickled
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            yield from pool.imap(_search_task, args)
+    finally:
+        _CELL = None
+
+
+def _search_task(args: tuple) -> tuple[BetaOptimum, np.ndarray, np.ndarray]:
+    return _search(_CELL, *args)
+
+
+def _search(
+    cell: Cell, k: int, T_b: float, grid_step: float, forbidden_points: int
+) -> tuple[BetaOptimum, np.ndarray, np.ndarray]:
+    """β_opt (51) of robot k at T_b, and the signature points evaluated on the way."""
+    cache: dict[float, float] = {}
+
+    def energy(beta: float) -> float:
+        if beta not in cache:
+            cache[beta] = cell.energy(k, beta, T_b)
+        return cache[beta]
+
+    beta_min = cell.timing.beta_min[k]
+    opt = find_beta_opt(
+        energy,
+        beta_min,
+        grid_step,
+        breakpoints=cell.timing.brake_breakpoints(k, T_b),
+        candidates=CANDIDATES,
+        fine_resolution=FINE_RESOLUTION,
+    )
+    lo = max(0.5 * beta_min, 0.02)
+    for b in np.linspace(lo, beta_min, forbidden_points, endpoint=False):
+        energy(float(b))
+    betas = np.array(sorted(cache))
+    return opt, betas, np.array([cache[b] for b in betas])
+
+
+def decomposition(cell: Cell, k: int, betas: np.ndarray, T_b_s: float) -> dict[str, np.ndarray]:
+    """Meike Fig. 5 / (40)-(41) for robot k: actuator energies [J] versus β.
+
+    Over the part of the period that β changes (from t_o to the period end):
+    E_m = ∫ΣP_mel during the scaled move home, E_idle = ∫ΣP_mel while waiting
+    at home with the brakes open, E_br = ∫P_br. Only the actuators, as in
+    Sec. III (no inverter, bus, rectifier or cabinet terms).
+    """
+    robot, t_o = cell.robots[k], cell.robots[k].timing.t_o_s
+    out = {"beta": np.asarray(betas, dtype=float), "E_m": [], "E_idle": [], "E_br": []}
+    for beta in out["beta"]:
+        run = robot.period(float(beta), T_b_s, cell.timing)
+        tr = run.trace
+        dt = tr.steps_s
+        mel = tr.P_mel.sum(axis=1) * dt
+        move = (tr.t >= t_o) & (tr.t < run.t_prog_end_s)
+        wait = tr.t >= run.t_prog_end_s
+        out["E_m"].append(float(mel[move].sum()))
+        out["E_idle"].append(float(mel[wait].sum()))
+        out["E_br"].append(float((tr.P_br * dt)[tr.t >= t_o].sum()))
+    return {key: np.asarray(v) for key, v in out.items()}

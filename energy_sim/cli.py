@@ -1,0 +1,151 @@
+"""Command line: ``python -m energy_sim.run SCENARIO.yaml [--out DIR] [--quiet]``.
+
+Loads and validates the scenario, builds it (:mod:`energy_sim.scenario.build`),
+runs the job of its ``kind``, prints the report and writes the output folder
+(default ``runs/<scenario-name>/``). Bad input prints one line to stderr and
+exits with status 2, writing nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from energy_sim.exceptions import EnergySimError
+from energy_sim.report.output import atomic_output_dir, check_output_dir, write_json
+from energy_sim.scenario import Scenario, build_axis, build_cell, build_robot, load_scenario
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+
+
+def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+    """Carabin Test T / Test t1 for each profile; returns the printed report."""
+    from energy_sim.report.axis import format_table, results_dict, write_figures
+
+    setup = build_axis(scenario)
+    progress = None if quiet else (lambda msg: print(f"  solving {msg} ...", file=sys.stderr))
+    study = setup.run(progress)
+    report = format_table(study, scenario.spec.reference)
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "results.json", results_dict(study, scenario.name))
+        write_figures(study, tmp)
+        (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+    return report
+
+
+def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+    """One robot's program through MuJoCo and the drive chain; traces to CSV."""
+    from energy_sim.report.robot import format_report, results_dict, write_figure, write_outputs
+
+    setup = build_robot(scenario)
+    run = setup.run()
+    peak = setup.robot.motor_peak_torque_Nm()
+    report = format_report(run, peak)
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "results.json", results_dict(run, scenario.name, peak))
+        write_outputs(run, tmp)
+        write_figure(run, tmp / "power.png")
+        (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+    return report
+
+
+def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+    """Meike Sec. IV: β_opt per robot and T_b, strategies O1-O6, Tables II-III, figures."""
+    import numpy as np
+    from tqdm import tqdm
+
+    from energy_sim.cell.study import BRAKE_DELAYS_S, decomposition
+    from energy_sim.io.traces import write_trace_csv
+    from energy_sim.report.cell import (
+        format_tables,
+        results_dict,
+        write_decomposition_figure,
+        write_figures,
+        write_tables_csv,
+    )
+
+    spec = scenario.spec
+    names = list(spec.robots)
+    bar = tqdm(
+        total=len(names) * (1 + len(BRAKE_DELAYS_S)) + 1,
+        disable=quiet,
+        desc="welding cell",
+        unit="step",
+        file=sys.stderr,
+    )
+
+    def progress(msg: str) -> None:
+        bar.set_postfix_str(msg)
+        bar.update()
+
+    setup = build_cell(scenario, progress)
+    bar.update()
+    cell = setup.cell
+    study = setup.run(progress)
+    bar.close()
+    report = format_tables(study)
+    # Fig. 5 decomposition for the robot with the widest β range
+    k = int(np.argmin(cell.timing.beta_min))
+    betas = np.linspace(cell.timing.beta_min[k], 1.0, 25)
+    rows = {T: decomposition(cell, k, betas, T) for T in BRAKE_DELAYS_S}
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "results.json", results_dict(study, scenario.name))
+        write_tables_csv(study, tmp)
+        write_figures(study, tmp)
+        write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
+        for j, rs in enumerate(study.robots):
+            for strat in spec.traces:
+                run = rs.runs[strat]
+                write_trace_csv(
+                    tmp / f"trace_{rs.name}_{strat}.csv", run.trace, cell.axis_columns(j, run)
+                )
+        (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+    return report
+
+
+#: The job run for each scenario kind.
+JOBS: dict[str, Callable[[Scenario, Path, bool], str]] = {
+    "cartesian_axis": run_cartesian_axis,
+    "robot_program": run_robot_program,
+    "welding_cell": run_welding_cell,
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="energy-sim",
+        description="Run an energy_sim scenario: print its report and write its outputs.",
+    )
+    parser.add_argument("scenario", type=Path, help="scenario YAML file (see scenarios/)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: runs/<scenario-name>/ in the current folder)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress messages")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the process exit status (0 ok, 2 bad input)."""
+    args = build_parser().parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)
+        out_dir = args.out if args.out is not None else Path("runs") / scenario.name
+        out_dir = check_output_dir(out_dir)  # before any work: refuse foreign folders
+        report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet)
+    except EnergySimError as exc:
+        print(f"energy-sim: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(report)
+    print(f"\nwrote {out_dir}/")
+    return EXIT_OK
+
+
+def console_main() -> None:
+    """Console-script entry (``energy-sim``), same as ``python -m energy_sim.run``."""
+    sys.exit(main())

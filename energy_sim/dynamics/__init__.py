@@ -1,0 +1,22 @@
+"""Rigid-body dynamics of the robots: MuJoCo split inverse dynamics, friction, loads.
+
+:mod:`.inverse` (Meike (4) through ``mujoco.batch``), :mod:`.friction`
+(Meike (7)), :mod:`.loads` (Meike (5) and the time-scaling identity (37)).
+"""
+
+from energy_sim.dynamics.friction import REST_SPEED_RAD_S, FrictionParams
+from energy_sim.dynamics.inverse import InverseDynamics, SplitTorques, inverse_dynamics_loop
+from energy_sim.dynamics.loads import JointLoads, MotorLoads, at_override, joint_loads, motor_loads
+
+__all__ = (
+    "REST_SPEED_RAD_S",
+    "FrictionParams",
+    "InverseDynamics",
+    "JointLoads",
+    "MotorLoads",
+    "SplitTorques",
+    "at_override",
+    "inverse_dynamics_loop",
+    "joint_loads",
+    "motor_loads",
+)

@@ -1,0 +1,135 @@
+"""Split inverse dynamics through MuJoCo, Meike (4).
+
+Along a sampled trajectory (q, q̇, q̈) the joint torque of Meike (4) splits into
+
+* τ_I = D(q)q̈ + C(q, q̇)q̇ — inertial + Coriolis/centripetal (rotor inertia as
+  armature included), and
+* τ_g = g(q) + e(q) — gravity and the weight balancer, i.e. the inverse
+  dynamics at (q, 0, 0). MuJoCo's passive force holds the balancer spring;
+  ``mj_inverse`` subtracts it, so τ_g is what the motors must supply.
+
+Friction (Meike (7), :mod:`.friction`) is added on the drive side by
+:mod:`.loads`, which also holds the time-scaling identity (37).
+
+The rigid-body terms are evaluated with ``mujoco.batch`` (velocity stage on
+many states at once, contacts and constraints disabled): τ = M·q̈ + bias −
+passive, which equals ``mj_inverse`` for an unconstrained model (tested to
+1e-9 relative). Joint-limit forces are not part of Meike (4); trajectories are
+checked to stay inside the joint ranges instead.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import NamedTuple
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from energy_sim.exceptions import ModelError, ParameterError
+
+_VEL = mujoco.mjtStage.mjSTAGE_VEL
+
+
+class SplitTorques(NamedTuple):
+    """Joint torques [N·m] along a trajectory, shapes (N, nv)."""
+
+    tau_I: np.ndarray  # inertial + Coriolis/centripetal, Meike (4)
+    tau_g: np.ndarray  # gravity + balancer, Meike (4)
+
+
+class InverseDynamics:
+    """Batched split inverse dynamics of one model (no velocity-dependent passives).
+
+    Args:
+      model: the compiled robot. It must have no joint/tendon damping (the
+        β² identity needs velocity-independent passive forces).
+      nthread: threads of ``mujoco.batch`` (0: all cores).
+      chunk: states per batch call, bounding memory to about chunk·2 MjData rows.
+    """
+
+    def __init__(self, model: mujoco.MjModel, nthread: int = 0, chunk: int = 8192) -> None:
+        if np.any(model.dof_damping != 0) or np.any(model.tendon_damping != 0):
+            raise ModelError(
+                "joint or tendon damping in the MJCF: viscous friction belongs to the "
+                "drive-side friction model (Meike (7)); remove damping from the model"
+            )
+        if chunk < 1:
+            raise ParameterError(f"chunk = {chunk!r}: must be >= 1")
+        self.model = model
+        self._m = _unconstrained_copy(model)
+        self.nv = model.nv
+        self.chunk = int(chunk)
+        self._batch = mujoco.batch.Batch(self._m, 2 * self.chunk, nthread=nthread)
+        # Register every output field before the first call (outputs are copied
+        # out after each call only once bound).
+        self._qpos = self._batch.bind("qpos")
+        self._qvel = self._batch.bind("qvel")
+        self._M = self._batch.bind("M")
+        self._bias = self._batch.bind("qfrc_bias")
+        self._passive = self._batch.bind("qfrc_passive")
+        self._rows = np.repeat(np.arange(self.nv), self._m.M_rownnz)
+        self._cols = np.asarray(self._m.M_colind, dtype=int).copy()
+
+    def split(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> SplitTorques:
+        """τ_I and τ_g along a trajectory; inputs and outputs have shape (N, nv)."""
+        q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
+        n = q.shape[0]
+        if q.shape != (n, self._m.nq) or qd.shape != (n, self.nv) or qdd.shape != (n, self.nv):
+            raise ParameterError(
+                f"q, qd, qdd shapes {q.shape}, {qd.shape}, {qdd.shape}: need (N, {self.nv})"
+            )
+        tau_I = np.empty((n, self.nv))
+        tau_g = np.empty((n, self.nv))
+        for s in range(0, n, self.chunk):
+            e = min(s + self.chunk, n)
+            self._evaluate(q[s:e], qd[s:e], qdd[s:e], tau_I[s:e], tau_g[s:e])
+        return SplitTorques(tau_I, tau_g)
+
+    def _evaluate(self, q, qd, qdd, tau_I, tau_g) -> None:
+        k = len(q)
+        c = self.chunk
+        self._qpos[:k] = q
+        self._qvel[:k] = qd
+        self._qpos[c : c + k] = q
+        self._qvel[c : c + k] = 0.0
+        ids = np.concatenate([np.arange(k), np.arange(c, c + k)])
+        self._batch.forward(ids, stage=_VEL)
+        M = self._M[:k]
+        Mqdd = np.zeros((k, self.nv))
+        for e, (r, col) in enumerate(zip(self._rows, self._cols, strict=True)):
+            Mqdd[:, r] += M[:, e] * qdd[:, col]
+            if r != col:  # lower triangle stored; M is symmetric
+                Mqdd[:, col] += M[:, e] * qdd[:, r]
+        # τ = M q̈ + bias(q, q̇) − passive(q): as mj_inverse without constraints.
+        tau_g[:] = self._bias[c : c + k] - self._passive[c : c + k]
+        tau_I[:] = Mqdd + self._bias[:k] - self._passive[:k] - tau_g
+
+
+def _unconstrained_copy(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy without contacts and constraints: the rigid-body terms of Meike (4) only."""
+    m = copy.deepcopy(model)
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
+        mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    )
+    return m
+
+
+def inverse_dynamics_loop(
+    model: mujoco.MjModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+) -> SplitTorques:
+    """Reference implementation: a plain Python loop of ``mj_inverse`` (2 calls/sample)."""
+    d = mujoco.MjData(model)
+    n = len(q)
+    tau = np.empty((n, model.nv))
+    tau_g = np.empty((n, model.nv))
+    for k in range(n):
+        d.qpos[:], d.qvel[:], d.qacc[:] = q[k], qd[k], qdd[k]
+        mujoco.mj_inverse(model, d)
+        tau[k] = d.qfrc_inverse
+        d.qvel[:] = 0.0
+        d.qacc[:] = 0.0
+        mujoco.mj_inverse(model, d)
+        tau_g[k] = d.qfrc_inverse
+    return SplitTorques(tau - tau_g, tau_g)

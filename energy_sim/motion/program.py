@@ -1,0 +1,426 @@
+"""Robot programs: point-to-point moves, process standstills and the move home.
+
+A body-shop program (Meike Sec. IV-A) leaves home, visits process points with
+``ptp`` moves and ``standstill`` phases (welding, gripping, waiting), and ends
+with the move ``home``. The move home — every move after the last standstill,
+as the process-state signals define it — is the part whose override ratio β
+is free to change (Meike (1), (44)-(47)); the home step's ``override`` is its
+β. :class:`ProgramSpec` holds the program; :func:`plan` turns it into timed
+segments of Ruckig moves (:mod:`energy_sim.motion.trajectory`);
+:meth:`ProgramPlan.sample` samples them into arrays with the process-state
+signals of Meike Fig. 6 (APPL_RUN, IN_HOME, STOPPED).
+
+Sampling rule: every segment gets its own uniform grid, so that segment
+boundaries are sample instants (the signals' edges are exact). A segment of
+duration D gets n = ceil(D/dt) steps — except the moves of the move home, which
+are sampled at the nodes of their β = 1 reference mapped through t = t'/β
+(n = ceil(D·β/dt), real step ≤ dt/β), so that their loads at any β follow
+from the reference split by arithmetic (Meike (37)), sample for sample.
+Zero-length moves (to the pose the robot is at) get no samples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+
+from energy_sim.checks import SCHEMA_CONFIG, check_positive, check_vector
+from energy_sim.exceptions import ParameterError, TrajectoryError
+from energy_sim.motion.trajectory import AxisLimits, PtpMove, check_override, plan_ptp
+
+
+@dataclass(frozen=True)
+class PtpStep:
+    """Synchronized point-to-point move to the named pose ``to`` at an override ratio."""
+
+    __pydantic_config__ = SCHEMA_CONFIG
+
+    to: str
+    override: float = 1.0  #: the move's own override ratio, in (0, 1]
+    type: Literal["ptp"] = "ptp"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.to, str) or not self.to:
+            raise ParameterError(f"to = {self.to!r}: must be the name of a pose")
+        object.__setattr__(self, "override", check_override(self.override))
+
+
+@dataclass(frozen=True)
+class StandstillStep:
+    """The robot stands still ``duration_s`` [s]: ``process`` (welding, gripping) or ``wait``."""
+
+    __pydantic_config__ = SCHEMA_CONFIG
+
+    duration_s: float
+    kind: Literal["process", "wait"] = "process"
+    type: Literal["standstill"] = "standstill"
+
+    def __post_init__(self) -> None:
+        check_positive("duration_s", self.duration_s, "s")
+        if self.kind not in STANDSTILL_KINDS:
+            raise ParameterError(
+                f"kind = {self.kind!r}: unknown standstill kind; allowed: "
+                + ", ".join(STANDSTILL_KINDS)
+            )
+
+
+@dataclass(frozen=True)
+class HomeStep:
+    """The last move, from the last process point home; β = ``override``."""
+
+    __pydantic_config__ = SCHEMA_CONFIG
+
+    override: float = 1.0  #: override ratio β of the move home, in (0, 1]
+    type: Literal["home"] = "home"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "override", check_override(self.override))
+
+
+Step = PtpStep | StandstillStep | HomeStep
+STANDSTILL_KINDS = ("process", "wait")
+
+
+@dataclass(frozen=True)
+class ProgramSpec:
+    """Named joint poses [deg] and the sequence of steps; the last step is ``home``."""
+
+    poses_deg: Mapping[str, tuple[float, ...]]
+    steps: tuple[Step, ...]
+    home_pose: str = "home"
+
+    def __post_init__(self) -> None:
+        poses = {}
+        for name, pose in dict(self.poses_deg).items():
+            poses[name] = check_vector(f"poses_deg.{name}", pose, None, "deg")
+        object.__setattr__(self, "poses_deg", poses)
+        object.__setattr__(self, "steps", tuple(self.steps))
+        names = sorted(poses)
+        if self.home_pose not in poses:
+            raise ParameterError(
+                f"home_pose = {self.home_pose!r}: unknown pose; allowed: {', '.join(names)}"
+            )
+        sizes = {len(v) for v in poses.values()}
+        if len(sizes) != 1 or 0 in sizes:
+            raise ParameterError(
+                f"poses_deg: every pose needs the same number of joints, got {sorted(sizes)}"
+            )
+        if not self.steps or self.steps[-1].type != "home":
+            raise ParameterError("steps: the program must end with a step of type 'home'")
+        for i, step in enumerate(self.steps):
+            if not isinstance(step, PtpStep | StandstillStep | HomeStep):
+                raise ParameterError(
+                    f"steps[{i}] = {step!r}: must be a ptp, standstill or home step"
+                )
+            if step.type == "home" and i != len(self.steps) - 1:
+                raise ParameterError(f"steps[{i}]: only the last step may be of type 'home'")
+            if step.type == "ptp" and step.to not in poses:
+                raise ParameterError(
+                    f"steps[{i}].to = {step.to!r}: unknown pose; allowed: {', '.join(names)}"
+                )
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> ProgramSpec:
+        """A program from plain data, as a scenario file writes it::
+
+            {"poses_deg": {"home": [...], "p1": [...]},
+             "steps": [{"type": "ptp", "to": "p1"}, {"type": "standstill", "duration_s": 1.0},
+                       {"type": "home"}]}
+
+        Raises ParameterError naming the step and key at fault.
+        """
+        unknown = sorted(set(data) - {"poses_deg", "steps", "home_pose"})
+        if unknown:
+            raise ParameterError(
+                f"{unknown[0]}: unknown key; allowed keys: poses_deg, home_pose, steps"
+            )
+        kinds = {"ptp": PtpStep, "standstill": StandstillStep, "home": HomeStep}
+        steps = []
+        for i, step in enumerate(data.get("steps", ())):
+            kind = kinds.get(step.get("type")) if isinstance(step, Mapping) else None
+            if kind is None:
+                raise ParameterError(
+                    f"steps[{i}] = {step!r}: needs a 'type:' of {', '.join(kinds)}"
+                )
+            fields = {f.name for f in dataclasses.fields(kind)}
+            extra = sorted(set(step) - fields)
+            if extra:
+                raise ParameterError(
+                    f"steps[{i}].{extra[0]}: unknown key; allowed keys: {', '.join(sorted(fields))}"
+                )
+            try:
+                steps.append(kind(**step))
+            except TypeError as exc:
+                raise ParameterError(f"steps[{i}]: {exc}") from None
+            except ParameterError as exc:
+                raise ParameterError(f"steps[{i}].{exc}") from None
+        return cls(data.get("poses_deg", {}), tuple(steps), data.get("home_pose", "home"))
+
+    def with_home_override(self, beta: float) -> ProgramSpec:
+        """The same program with the move home at override β."""
+        home = HomeStep(override=check_override(beta))
+        return dataclasses.replace(self, steps=(*self.steps[:-1], home))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One timed phase of a planned program; times in s from program start."""
+
+    index: int  # step index in the program
+    kind: Literal["ptp", "standstill", "home"]
+    name: str  # e.g. "ptp -> weld1", "standstill (process)", "home"
+    t_start: float
+    t_end: float
+    override: float  # 1 for standstills
+    move: PtpMove | None  # None for standstills
+    pose: np.ndarray  # the pose held (standstill) or reached (move), (dof,) [rad]
+    standstill_kind: str | None = None
+    #: part of the move home (every move after the last standstill), scaled by ``beta``
+    home_move: bool = False
+    beta: float = 1.0  # the move home's override β (1 outside it)
+
+    @property
+    def duration_s(self) -> float:
+        return self.t_end - self.t_start
+
+
+class ProgramTimings(NamedTuple):
+    """Timings of Meike Sec. IV-A [s]: program duration t_c, last move t_h, standstills."""
+
+    t_c: float
+    t_h: float
+    standstills: tuple[float, ...]
+
+    @property
+    def t_o(self) -> float:
+        """Unchanged part of the program, t_c − t_h (Meike (46))."""
+        return self.t_c - self.t_h
+
+
+class Motion(NamedTuple):
+    """A sampled program (the first stage record). ``t`` (N,) is non-decreasing, segment-aligned.
+
+    q [rad], qd [rad/s], qdd [rad/s²] have shape (N, dof); ``segment`` (N,) is
+    the index into the plan's segments (−1 for the hold at home after the
+    program); the three process-state signals are (N,) booleans.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    segment: np.ndarray
+    APPL_RUN: np.ndarray
+    IN_HOME: np.ndarray
+    STOPPED: np.ndarray
+
+
+@dataclass(frozen=True)
+class ProgramPlan:
+    """Timed segments of a program; ``home_reference_s`` is the β = 1 home move time."""
+
+    segments: tuple[Segment, ...]
+    home_pose: np.ndarray
+    home_reference_s: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.segments[-1].t_end
+
+    def timings(self) -> ProgramTimings:
+        """t_c, t_h and the standstill durations from the segment table."""
+        stand = tuple(s.duration_s for s in self.segments if s.kind == "standstill")
+        return ProgramTimings(self.duration_s, self.duration_s - self.home_move_start_s, stand)
+
+    @property
+    def home_move_start_s(self) -> float:
+        """Start of the move home, t_o (Meike (46)): the end of the last standstill."""
+        return next(s.t_start for s in self.segments if s.home_move)
+
+    @property
+    def home_override(self) -> float:
+        """The override ratio β of the move home."""
+        return self.segments[-1].beta
+
+    def table(self) -> list[dict]:
+        """The segment table: start, end, kind, move id (for reports and CSV)."""
+        return [
+            {
+                "index": s.index,
+                "kind": s.kind,
+                "name": s.name,
+                "t_start_s": s.t_start,
+                "t_end_s": s.t_end,
+                "override": s.override,
+            }
+            for s in self.segments
+        ]
+
+    def sample(
+        self, dt_s: float, hold_until_s: float | None = None, standstill_dt_s: float | None = None
+    ) -> Motion:
+        """Sample the program (and an optional hold at home until ``hold_until_s``).
+
+        ``standstill_dt_s``: a coarser step for standstills (loads are constant
+        there); the first ``SETTLE_S`` of each standstill keeps ``dt_s`` so that
+        the DC bus settles on the fine grid. None: ``dt_s`` everywhere.
+        """
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise TrajectoryError(f"dt_s = {dt_s!r} s: must be > 0")
+        if standstill_dt_s is not None and not (
+            math.isfinite(standstill_dt_s) and standstill_dt_s >= dt_s
+        ):
+            raise TrajectoryError(f"standstill_dt_s = {standstill_dt_s!r} s: must be >= dt_s")
+        end = self.duration_s
+        if hold_until_s is not None and not hold_until_s >= end:
+            raise TrajectoryError(
+                f"hold_until_s = {hold_until_s!r} s: must be >= the program duration {end!r} s"
+            )
+        parts = []
+        for k, seg in enumerate(self.segments):
+            if seg.duration_s <= 0.0:
+                continue  # a ptp to the pose the robot is at: no time, no samples
+            if seg.move is None:
+                t = standstill_nodes(seg.t_start, seg.t_end, dt_s, standstill_dt_s)[:-1]
+                n = len(t)
+            else:
+                ref = seg.duration_s * seg.beta  # the move home: its β = 1 reference nodes
+                n = max(1, math.ceil(ref / dt_s - 1e-9))
+                t = np.linspace(seg.t_start, seg.t_end, n + 1)[:-1]  # half-open [start, end)
+            if seg.move is None:
+                q = np.broadcast_to(seg.pose, (n, len(seg.pose))).copy()
+                zero = np.zeros_like(q)
+                parts.append((t, q, zero, zero.copy(), np.full(n, k), seg.kind == "standstill"))
+            else:
+                q, qd, qdd = seg.move.evaluate(t - seg.t_start)
+                parts.append((t, q, qd, qdd, np.full(n, k), False))
+        # the arrival home, then the optional hold at home
+        t_hold = np.array([end])
+        if hold_until_s is not None and hold_until_s > end:
+            t_hold = standstill_nodes(end, hold_until_s, dt_s, standstill_dt_s)
+        q = np.broadcast_to(self.home_pose, (len(t_hold), len(self.home_pose))).copy()
+        zero = np.zeros_like(q)
+        parts.append((t_hold, q, zero, zero.copy(), np.full(len(t_hold), -1), True))
+        t = np.concatenate([p[0] for p in parts])
+        seg_idx = np.concatenate([p[4] for p in parts])
+        stopped = np.concatenate([np.full(len(p[0]), p[5]) for p in parts])
+        in_home = seg_idx == -1
+        return Motion(
+            t=t,
+            q=np.concatenate([p[1] for p in parts]),
+            qd=np.concatenate([p[2] for p in parts]),
+            qdd=np.concatenate([p[3] for p in parts]),
+            segment=seg_idx,
+            APPL_RUN=~in_home,
+            IN_HOME=in_home,
+            STOPPED=stopped | in_home,
+        )
+
+
+#: Time [s] at the start of a standstill sampled with the fine step (see sample()).
+SETTLE_S = 0.2
+
+
+def standstill_nodes(
+    t0: float, t1: float, dt_s: float, coarse_dt_s: float | None, extra: tuple[float, ...] = ()
+) -> np.ndarray:
+    """Sample instants from t0 to t1 inclusive: ``dt_s`` for ``SETTLE_S``, then <= coarse.
+
+    ``extra`` instants inside (t0, t1) become nodes too (e.g. a brake closing).
+    """
+    if t1 <= t0:
+        return np.array([t0])
+    if coarse_dt_s is None or coarse_dt_s <= dt_s or t1 - t0 <= SETTLE_S:
+        n = max(1, math.ceil((t1 - t0) / dt_s - 1e-9))
+        nodes = np.linspace(t0, t1, n + 1)
+    else:
+        n1 = max(1, math.ceil(SETTLE_S / dt_s - 1e-9))
+        n2 = max(1, math.ceil((t1 - t0 - SETTLE_S) / coarse_dt_s - 1e-9))
+        nodes = np.concatenate(
+            [np.linspace(t0, t0 + SETTLE_S, n1 + 1)[:-1], np.linspace(t0 + SETTLE_S, t1, n2 + 1)]
+        )
+    inside = [x for x in extra if t0 < x < t1 and not np.any(np.abs(nodes - x) <= 1e-12)]
+    return np.sort(np.concatenate([nodes, inside])) if inside else nodes
+
+
+def plan(
+    spec: ProgramSpec,
+    limits: AxisLimits,
+    joint_ranges_rad: np.ndarray | None = None,
+    home_override: float | None = None,
+) -> ProgramPlan:
+    """Plan every move of ``spec`` with Ruckig; the move home at ``home_override``.
+
+    Poses are checked against ``joint_ranges_rad`` (dof, 2) if given. Raises
+    TrajectoryError naming the pose or move at fault.
+    """
+    poses = {k: np.radians(np.asarray(v, dtype=float)) for k, v in spec.poses_deg.items()}
+    for name, pose in poses.items():
+        if len(pose) != limits.dofs:
+            raise TrajectoryError(
+                f"pose {name!r}: {len(pose)} joint values, the robot has {limits.dofs} axes"
+            )
+        if joint_ranges_rad is not None:
+            _check_range(name, pose, np.asarray(joint_ranges_rad))
+    home = poses[spec.home_pose]
+    beta_home = spec.steps[-1].override if home_override is None else check_override(home_override)
+    # the move home (Meike's t_h): every move after the last standstill, as the
+    # process-state signals define it (last STOPPED falling edge to IN_HOME)
+    tail = 1 + max((i for i, s in enumerate(spec.steps) if s.type == "standstill"), default=-1)
+    segments: list[Segment] = []
+    t, here, here_name = 0.0, home, spec.home_pose
+    home_reference = 0.0
+    for i, step in enumerate(spec.steps):
+        if step.type == "standstill":
+            seg = Segment(
+                i,
+                "standstill",
+                f"standstill {step.duration_s:g} s ({step.kind})",
+                t,
+                t + step.duration_s,
+                1.0,
+                None,
+                here,
+                step.kind,
+            )
+        else:
+            target_name = step.to if step.type == "ptp" else spec.home_pose
+            own = step.override if step.type == "ptp" else 1.0
+            beta = beta_home if i >= tail else 1.0
+            label = (
+                f"{here_name} -> {target_name}" if step.type == "ptp" else f"home from {here_name}"
+            )
+            move = plan_ptp(
+                here, poses[target_name], limits, own * beta, name=f"steps[{i}] {label}"
+            )
+            home_reference += move.duration_s * beta if i >= tail else 0.0
+            seg = Segment(
+                i,
+                step.type,
+                label,
+                t,
+                t + move.duration_s,
+                own * beta,
+                move,
+                poses[target_name],
+                home_move=i >= tail,
+                beta=beta,
+            )
+            here, here_name = poses[target_name], target_name
+        segments.append(seg)
+        t = seg.t_end
+    return ProgramPlan(tuple(segments), home, home_reference)
+
+
+def _check_range(name: str, pose: np.ndarray, ranges: np.ndarray) -> None:
+    for j, (x, (lo, hi)) in enumerate(zip(pose, ranges, strict=True)):
+        if not lo <= x <= hi:
+            raise TrajectoryError(
+                f"pose {name!r}: A{j + 1} = {math.degrees(x):.2f} deg is outside the joint range "
+                f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg"
+            )

@@ -1,0 +1,132 @@
+"""Outputs of a robot-program run: terminal report, results.json, CSV traces, figure."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from energy_sim.io.state_log import write_state_log
+from energy_sim.io.traces import write_trace_csv
+from energy_sim.robot.columns import axis_columns
+from energy_sim.robot.kr210 import JOINT_NAMES
+from energy_sim.robot.run import RobotRun
+
+#: energy ledger rows: (label, EnergyLedger attribute)
+LEDGER_ROWS = (
+    ("mechanical (net shaft)", "E_mech_net_J"),
+    ("motor copper", "E_Cu_J"),
+    ("motor iron", "E_Fe_J"),
+    ("motor additional", "E_add_J"),
+    ("inverters", "E_inv_loss_J"),
+    ("rectifier", "E_rec_loss_J"),
+    ("brake chopper", "E_D_J"),
+    ("brakes (coils)", "E_br_J"),
+    ("cabinet", "E_cab_J"),
+    ("capacitor change", "dW_C_J"),
+)
+
+
+def format_report(run: RobotRun, peak_Nm: np.ndarray) -> str:
+    """Timings, motor load utilisation and the energy ledger as text."""
+    tm, L, tr = run.timings, run.ledger, run.trace
+    duration = tr.duration_s
+    lines = [
+        f"Program: t_c = {tm.t_c:.3f} s, last move home t_h = {tm.t_h:.3f} s "
+        f"(override {run.plan.home_override:g}), t_o = {tm.t_o:.3f} s, "
+        f"{len(tm.standstills)} standstills ({sum(tm.standstills):.2f} s)",
+        f"Timings from the APPL_RUN/IN_HOME/STOPPED signals: t_c = {run.signal_timings.t_c:.3f} s,"
+        f" t_h = {run.signal_timings.t_h:.3f} s",
+        f"Run: {duration:.2f} s, {len(tr.t)} steps; brakes closed {run.brakes.n_closings} times",
+        "",
+        "Peak motor torque per axis [N m] (share of the motor peak torque):",
+        "  "
+        + "  ".join(
+            f"{j} {p:.1f} ({100 * p / cap:.0f} %)"
+            for j, p, cap in zip(
+                JOINT_NAMES, np.abs(run.motor.tau_m).max(axis=0), peak_Nm, strict=True
+            )
+        ),
+        "",
+        f"Energy drawn from the grid E_ac = {L.E_ac_J / 1e3:.2f} kJ "
+        f"(mean P_ac = {L.E_ac_J / duration:.0f} W), where it goes [kJ]:",
+    ]
+    for label, attr in LEDGER_ROWS:
+        lines.append(f"  {label:<24} {getattr(L, attr) / 1e3:9.3f}")
+    lines.append(f"  {'(ledger residual)':<24} {L.residual_J / 1e3:9.2e}")
+    return "\n".join(lines)
+
+
+def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict[str, Any]:
+    """The content of ``results.json``."""
+    tm, st, L = run.timings, run.signal_timings, run.ledger
+    return {
+        "scenario": scenario_name,
+        "kind": "robot_program",
+        "timings_s": {
+            "t_c": tm.t_c,
+            "t_h": tm.t_h,
+            "t_o": tm.t_o,
+            "standstills": list(tm.standstills),
+        },
+        "timings_from_signals_s": {
+            "t_c": st.t_c,
+            "t_h": st.t_h,
+            "standstills": list(st.standstills),
+        },
+        "home_override": run.plan.home_override,
+        "energy_J": {attr: getattr(L, attr) for _, attr in (("E_ac", "E_ac_J"), *LEDGER_ROWS)},
+        "ledger_residual_J": L.residual_J,
+        "mean_P_ac_W": L.E_ac_J / run.trace.duration_s,
+        "brake_closings": run.brakes.n_closings,
+        "peak_motor_torque_Nm": dict(
+            zip(JOINT_NAMES, np.abs(run.motor.tau_m).max(axis=0).tolist(), strict=True)
+        ),
+        "motor_peak_torque_limit_Nm": dict(zip(JOINT_NAMES, peak_Nm.tolist(), strict=True)),
+        "files": {"trace": "trace.csv", "states": "states.csv", "segments": "segments.csv"},
+    }
+
+
+def write_outputs(run: RobotRun, out_dir: Path) -> None:
+    """trace.csv, states.csv and segments.csv into ``out_dir`` (a fresh folder)."""
+    s = run.motion
+    write_trace_csv(out_dir / "trace.csv", run.trace, axis_columns(s, run.loads, run.trace))
+    write_state_log(out_dir / "states.csv", s.t, s.APPL_RUN, s.IN_HOME, s.STOPPED)
+    with (out_dir / "segments.csv").open("w", newline="", encoding="utf-8") as fh:
+        rows = run.plan.table()
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def write_figure(run: RobotRun, path: Path) -> None:
+    """P_ac, P_inv and U_dc over time, with the program's standstills shaded."""
+    from energy_sim.report.plotting import pyplot
+
+    plt = pyplot()
+    tr, s = run.trace, run.motion
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), dpi=110, sharex=True)
+    a1.plot(tr.t, tr.P_ac / 1e3, lw=0.8, label="P_ac (grid)")
+    a1.plot(tr.t, tr.P_inv / 1e3, lw=0.6, alpha=0.7, label="P_inv (inverters)")
+    stopped = s.STOPPED[: len(tr.t)].astype(float)
+    a1.fill_between(
+        tr.t,
+        0,
+        stopped * np.max(tr.P_ac) / 1e3,
+        step="post",
+        color="0.85",
+        label="STOPPED",
+        zorder=0,
+    )
+    a1.set_ylabel("power [kW]")
+    a1.legend(fontsize=7, loc="upper right")
+    a1.grid(alpha=0.3)
+    a2.plot(tr.t, tr.U_dc, lw=0.8, color="C3")
+    a2.set_ylabel("U_dc [V]")
+    a2.set_xlabel("time [s]")
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,13 @@
+"""One KR 210-class robot: its model (MJCF, balancer, payload), parameters and pipeline.
+
+:mod:`.kr210` (the model and its public parameters), :mod:`.params`
+(:class:`~energy_sim.robot.params.RobotParams`), :mod:`.model` (the compiled
+robot with its inverse dynamics), :mod:`.run` (one program through the
+stages), :mod:`.columns` (the named trace columns).
+"""
+
+from energy_sim.robot.model import RobotModel
+from energy_sim.robot.params import BrakeSettings, RobotParams
+from energy_sim.robot.run import RobotRun, RobotSetup, run_program
+
+__all__ = ("BrakeSettings", "RobotModel", "RobotParams", "RobotRun", "RobotSetup", "run_program")

@@ -1,0 +1,98 @@
+"""One robot running one program: motion → joint loads → motor loads → drive → grid power.
+
+The pipeline for a single KR 210-class robot, one function per arrow:
+:meth:`~energy_sim.motion.program.ProgramPlan.sample` (Ruckig moves,
+standstills, the move home at its override β, process-state signals) →
+:func:`~energy_sim.dynamics.loads.joint_loads` (MuJoCo split, Meike (4), and
+friction (7)) → :func:`~energy_sim.dynamics.loads.motor_loads` (gears, (5)) +
+:func:`~energy_sim.drive.brakes.brake_schedule` (35) →
+:func:`~energy_sim.drive.chain.simulate_drive` (12)-(34) →
+:func:`~energy_sim.drive.ledger.energy_ledger`.
+
+Each trace row j stands for the interval [t_j, t_{j+1}) of the samples, with
+the loads at its start (the drive chain's rectangle rule); the last sample
+(the end instant) closes the last interval.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from energy_sim.drive.brakes import BrakeSchedule, brake_schedule
+from energy_sim.drive.chain import PowerTrace, simulate_drive
+from energy_sim.drive.ledger import EnergyLedger, energy_ledger
+from energy_sim.dynamics.loads import JointLoads, MotorLoads, joint_loads, motor_loads
+from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, ProgramTimings
+from energy_sim.motion.signals import timings_from_signals
+from energy_sim.robot.model import RobotModel
+
+
+@dataclass(frozen=True)
+class RobotRun:
+    """Everything one robot's run produced: the stage records of its pipeline.
+
+    ``motion``, ``loads`` and ``motor`` have the N samples; ``brakes`` and
+    ``trace`` the N − 1 intervals between them.
+    """
+
+    plan: ProgramPlan
+    motion: Motion
+    loads: JointLoads  #: τ_I, τ_g, f (N, 6), Meike (4), (7)
+    motor: MotorLoads  #: τ_m, ω_m (N, 6), Meike (5)
+    brakes: BrakeSchedule
+    trace: PowerTrace
+    ledger: EnergyLedger
+    timings: ProgramTimings  #: from the segment table
+    signal_timings: ProgramTimings  #: from the APPL_RUN / IN_HOME / STOPPED signals
+
+
+def run_program(
+    robot: RobotModel,
+    program: ProgramSpec,
+    dt_s: float = 1e-3,
+    hold_until_s: float | None = None,
+    home_override: float | None = None,
+) -> RobotRun:
+    """Plan, sample, load, drive: one run of ``program`` on ``robot``."""
+    p = robot.plan(program, home_override)
+    motion = p.sample(dt_s, hold_until_s)
+    split = robot.dynamics.split(motion.q, motion.qd, motion.qdd)
+    loads = joint_loads(split, motion.qd, robot.params.friction)
+    motor = motor_loads(loads, motion.qd, robot.gear)
+    steps = np.diff(motion.t)
+    hold = robot.brake_hold_signal(p, motion)[:-1]
+    b = robot.params.brakes
+    brakes = brake_schedule(
+        hold, steps, b.T_b_s, T_min_s=b.T_min_s, dynamic_release_at_end=b.dynamic_release_at_end
+    )
+    trace = simulate_drive(
+        robot.params.drive, steps, motor.tau_m[:-1], motor.omega_m[:-1], brakes.gamma_br
+    )
+    signals = timings_from_signals(motion.t, motion.APPL_RUN, motion.IN_HOME, motion.STOPPED)
+    return RobotRun(
+        plan=p,
+        motion=motion,
+        loads=loads,
+        motor=motor,
+        brakes=brakes,
+        trace=trace,
+        ledger=energy_ledger(trace),
+        timings=p.timings(),
+        signal_timings=signals,
+    )
+
+
+@dataclass(frozen=True)
+class RobotSetup:
+    """A robot program ready to run (what a ``robot_program`` scenario builds)."""
+
+    robot: RobotModel
+    program: ProgramSpec
+    dt_s: float = 1e-3  #: sample step [s] (the move home at override β: dt/β)
+    hold_until_s: float | None = None  #: wait at home until this time [s]
+
+    def run(self, home_override: float | None = None) -> RobotRun:
+        """:func:`run_program` with this setup's program and steps."""
+        return run_program(self.robot, self.program, self.dt_s, self.hold_until_s, home_override)

@@ -1,0 +1,150 @@
+"""The one builder: a validated scenario → physics objects ready to run.
+
+:func:`build` dispatches on the scenario's ``kind``; :func:`build_axis`,
+:func:`build_robot` and :func:`build_cell` are the per-kind builders. The CLI,
+the tests, the scripts and the Gymnasium environments all build through
+here. Errors of the physics layer raised while building (a pose outside its
+joint range, a move Ruckig cannot plan, a model that does not compile) are
+re-raised as :class:`~energy_sim.exceptions.ScenarioError` naming the file
+and the key path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from energy_sim.exceptions import EnergySimError, ModelError, ScenarioError
+
+if TYPE_CHECKING:
+    from energy_sim.axis.study import AxisSetup
+    from energy_sim.cell.study import CellSetup
+    from energy_sim.robot.run import RobotSetup
+    from energy_sim.scenario import Scenario
+
+DEFAULT_AXIS_MODEL = ("cartesian_axis", "scene.xml")
+
+
+def build(scenario: Scenario) -> AxisSetup | RobotSetup | CellSetup:
+    """The setup of ``scenario``'s kind (each has a ``run()``)."""
+    builders: dict[str, Callable] = {
+        "cartesian_axis": build_axis,
+        "robot_program": build_robot,
+        "welding_cell": build_cell,
+    }
+    return builders[scenario.spec.kind](scenario)
+
+
+def build_axis(scenario: Scenario) -> AxisSetup:
+    """``kind: cartesian_axis`` → :class:`~energy_sim.axis.study.AxisSetup`."""
+    from energy_sim.axis.model import CartesianAxis
+    from energy_sim.axis.study import AxisSetup
+
+    spec = _expect(scenario, "cartesian_axis")
+    path = scenario.model_path(DEFAULT_AXIS_MODEL)
+    with _at(scenario, "model"):
+        axis = CartesianAxis(path, spec.axis)
+    return AxisSetup(
+        axis=axis,
+        kinds=tuple(spec.profiles),
+        L_m=spec.path_length_m,
+        dt_s=spec.dt_s,
+        test_T=spec.test_T,
+        test_t1=spec.test_t1,
+        regenerative=spec.regenerative,
+        ruckig_limits=spec.ruckig_limits,
+    )
+
+
+def build_robot(scenario: Scenario) -> RobotSetup:
+    """``kind: robot_program`` → :class:`~energy_sim.robot.run.RobotSetup` (model compiled)."""
+    from energy_sim.robot.model import RobotModel
+    from energy_sim.robot.run import RobotSetup
+
+    spec = _expect(scenario, "robot_program")
+    with _at(scenario, "robot"):
+        robot = RobotModel(spec.robot)
+    program = spec.program.spec
+    with _at(scenario, "program"):
+        robot.plan(program)  # poses in range, every move plannable
+    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s)
+
+
+def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None) -> CellSetup:
+    """``kind: welding_cell`` → :class:`~energy_sim.cell.study.CellSetup`.
+
+    Each robot's reference program is planned and split by MuJoCo once; the
+    robots' clearance at their program poses is checked (``clearance_m``).
+    ``progress`` is told after each robot.
+    """
+    from energy_sim.cell.period import Cell, CellRobot
+    from energy_sim.cell.study import CellSetup
+
+    spec = _expect(scenario, "welding_cell")
+    robots = []
+    for name, r in spec.robots.items():
+        with _at(scenario, f"robots.{name}.program"):
+            robots.append(CellRobot(name, r.robot, r.program.spec, spec.dt_s, spec.standstill_dt_s))
+        if progress:
+            progress(f"{name}: MuJoCo split of the reference program")
+    with _at(scenario, "robots"):
+        cell = Cell(robots, spec.transfer_time_s)
+    if spec.clearance_m is not None:
+        check_cell_clearance(scenario, spec.clearance_m)
+    return CellSetup(cell, spec.study_settings())
+
+
+def check_cell_clearance(scenario: Scenario, clearance_m: float) -> None:
+    """Every pair of robots keeps ``clearance_m`` at every combination of program poses."""
+    from energy_sim.cell.layout import build_cell_model, min_robot_distance
+
+    spec = scenario.spec
+    placements = spec.placements()
+    if len(placements) < 2:
+        return
+    poses = {
+        name: np.radians(np.array(list(r.program.spec.poses_deg.values()), dtype=float))
+        for name, r in spec.robots.items()
+    }
+    with _at(scenario, "robots"):
+        model = build_cell_model(placements, with_static_parts=False)
+    c = min_robot_distance(model, poses, distmax_m=max(1.0, 2 * clearance_m))
+    if c.distance_m < clearance_m:
+        how = (
+            f"come within {c.distance_m:.3f} m"
+            if c.distance_m >= 0
+            else f"overlap by {-c.distance_m:.3f} m"
+        )
+        raise ScenarioError(
+            f"{scenario.path}: clearance_m = {clearance_m!r} m: robots {c.robot_a} and "
+            f"{c.robot_b} {how} ({c.geom_a} / {c.geom_b}) at program poses "
+            f"{np.degrees(c.pose_a).round(1).tolist()} / "
+            f"{np.degrees(c.pose_b).round(1).tolist()} deg"
+        )
+
+
+def _expect(scenario: Scenario, kind: str):
+    if scenario.spec.kind != kind:
+        raise ScenarioError(
+            f"{scenario.path}: kind = {scenario.spec.kind!r}: this builder needs kind {kind!r}"
+        )
+    return scenario.spec
+
+
+class _at:
+    """Context: physics errors while building become ScenarioError at ``file: key``."""
+
+    def __init__(self, scenario: Scenario, key: str) -> None:
+        self.prefix = f"{scenario.path}: {key}"
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind, exc, tb) -> bool:
+        if exc is None or isinstance(exc, ScenarioError):
+            return False
+        if isinstance(exc, ModelError | EnergySimError):
+            raise ScenarioError(f"{self.prefix}: {exc}") from None
+        return False
