@@ -98,7 +98,8 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
         write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
         for j, rs in enumerate(study.robots):
             for strat in spec.traces:
-                run = rs.runs[strat]
+                e = rs.runs[strat]
+                run = cell.robots[j].period(e.beta, e.T_b_s, cell.timing)
                 write_trace_csv(
                     tmp / f"trace_{rs.name}_{strat}.csv", run.trace, cell.axis_columns(j, run)
                 )

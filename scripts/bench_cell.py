@@ -1,97 +1,152 @@
 #!/usr/bin/env python3
-"""Benchmark of the cell optimisation O1-O6 (issue 6): β scaling identity vs re-running MuJoCo.
+"""Benchmark of the cell's energy evaluation and the O1-O6 study, printed side by side.
 
-Loads ``scenarios/welding_cell.yaml`` and times, in one run:
+Loads ``scenarios/welding_cell.yaml`` and measures, in one run:
 
-* building the cell (one MuJoCo split of each robot's reference program);
-* the whole O1-O6 study (β_opt for every robot and T_b, then the strategy
-  runs) with the β scaling identity, Meike (37), on 1 and on 2 processes
-  (target: <= 10 s);
-* the same study done naively: every energy evaluation re-plans the program
-  at β with Ruckig, re-samples it and re-runs the MuJoCo inverse dynamics.
+* the build (one MuJoCo split of each robot's reference program);
+* ``Cell.energy`` (the fast evaluation: only the move home at β and the wait at
+  home, from the cached unchanged part and the periodic DC-bus state), median
+  over random (robot, β, T_b) (target: <= 0.5 ms);
+* the whole-trace evaluation of the same periods (``CellRobot.period``);
+* the naive evaluation: Ruckig re-plans the program at β, MuJoCo splits it
+  again, the whole drive chain runs (``CellRobot.period_direct``) (target: >= 100x
+  slower than ``Cell.energy``);
+* the whole O1-O6 study (target: <= 1 s), and its β_opt against a study whose
+  energies come from the whole-trace evaluation.
 
-It also checks that both give the same energies (relative difference printed).
-Usage: python scripts/bench_cell.py [--scenario scenarios/welding_cell.yaml] [--skip-naive]
+It checks that the three evaluations give the same energies (largest relative
+difference printed). Usage:
+
+    python scripts/bench_cell.py [--scenario scenarios/welding_cell.yaml] [--samples 200]
+        [--naive 12] [--seed 0]
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 import warnings
 
-from energy_sim.cell.period import Cell, CellRobot
-from energy_sim.cell.study import run_cell_study
-from energy_sim.scenario import load_scenario
+import numpy as np
+
+from energy_sim.cell.study import BRAKE_DELAYS_S, run_cell_study
+from energy_sim.scenario import build_cell, load_scenario
 
 
-class NaiveCellRobot(CellRobot):
-    """Same period as CellRobot, but Ruckig + sampling + MuJoCo again for every β."""
-
-    def period(self, beta, T_b_s, cell):  # same contract as CellRobot.period
-        return self.period_direct(beta, T_b_s, cell)
-
-
-def build(spec, cls):
-    robots = [
-        cls(n, r.robot, r.program.spec, spec.dt_s, spec.standstill_dt_s)
-        for n, r in spec.robots.items()
-    ]
-    return Cell(robots, spec.transfer_time_s)
+def _draws(cell, n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        k = int(rng.integers(len(cell.robots)))
+        beta = float(rng.uniform(cell.timing.beta_min[k], 1.0))
+        out.append((k, beta, float(rng.choice(BRAKE_DELAYS_S))))
+    return out
 
 
-def study(cell, spec, workers):
-    t0 = time.perf_counter()
-    st = run_cell_study(cell, spec.beta_grid_step, workers=workers)
-    return st, time.perf_counter() - t0
+def _timed(fn, draws) -> tuple[list[float], list[float]]:
+    times, values = [], []
+    for args in draws:
+        t0 = time.perf_counter()
+        values.append(fn(*args))
+        times.append(time.perf_counter() - t0)
+    return times, values
+
+
+class _FullTraceRobot:
+    """A cell robot whose β searches use the whole-trace evaluation."""
+
+    def __init__(self, robot) -> None:
+        self._robot = robot
+        self.name, self.timing = robot.name, robot.timing
+
+    def energies(self, betas, T_b, cell):
+        return np.array([self._robot.period(float(b), T_b, cell).E_J for b in np.ravel(betas)])
+
+    def energy(self, beta, T_b, cell):
+        return self._robot.energy(beta, T_b, cell)
+
+
+class _FullTrace:
+    """A stand-in cell whose energies come from the whole-trace evaluation."""
+
+    def __init__(self, cell) -> None:
+        self.robots = [_FullTraceRobot(r) for r in cell.robots]
+        self.timing = cell.timing
+        self._cell = cell
+
+    def energy(self, k, beta, T_b):
+        return self._cell.robots[k].period(beta, T_b, self.timing).E_J
 
 
 def main() -> None:
     warnings.filterwarnings("ignore", message=".*DISPLAY")
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="scenarios/welding_cell.yaml")
-    ap.add_argument("--skip-naive", action="store_true")
+    ap.add_argument("--samples", type=int, default=200, help="random (robot, beta, T_b) draws")
+    ap.add_argument("--naive", type=int, default=12, help="draws for the naive evaluation")
+    ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    spec = load_scenario(args.scenario).spec
+
+    scenario = load_scenario(args.scenario)
     t0 = time.perf_counter()
-    cell = build(spec, CellRobot)
+    setup = build_cell(scenario)
     t_build = time.perf_counter() - t0
+    cell = setup.cell
+    for k in range(len(cell.robots)):  # warm-up: compiled kernels, cached reference cycles
+        cell.energy(k, 1.0, 20.0)
+    draws = _draws(cell, args.samples, args.seed)
+    fast_t, fast_e = _timed(cell.energy, draws)
+    full_t, full_e = _timed(lambda k, b, T: cell.robots[k].period(b, T, cell.timing).E_J, draws)
+    naive_draws = draws[: args.naive]
+    naive_t, naive_e = _timed(
+        lambda k, b, T: cell.robots[k].period_direct(b, T, cell.timing).E_J, naive_draws
+    )
+    fast_med = statistics.median(fast_t)
+    full_med = statistics.median(full_t)
+    naive_med = statistics.median(naive_t)
+    d_full = max(abs(a / b - 1) for a, b in zip(fast_e, full_e, strict=True))
+    d_naive = max(abs(a / b - 1) for a, b in zip(fast_e, naive_e, strict=False))
+
+    t0 = time.perf_counter()
+    study = run_cell_study(cell, setup.settings.grid_step)
+    t_study = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ref = run_cell_study(_FullTrace(cell), setup.settings.grid_step)
+    t_ref = time.perf_counter() - t0
+    d_beta = max(
+        abs(a.beta_opt[T].beta - b.beta_opt[T].beta)
+        for a, b in zip(study.robots, ref.robots, strict=True)
+        for T in BRAKE_DELAYS_S
+    )
+
     print(
         f"cell: {len(cell.robots)} robots, t_gc = {cell.timing.t_gc_s:.2f} s, "
-        f"dt = {spec.dt_s * 1e3:g} ms"
+        f"dt = {scenario.spec.dt_s * 1e3:g} ms; build {t_build:.2f} s"
     )
-    print(f"build (MuJoCo split of each reference program): {t_build:.2f} s")
-    fast1, t1 = study(cell, spec, 1)
-    fast2, t2 = study(cell, spec, 2)
+    print(f"{'evaluation of one period':<58} {'median':>10} {'ratio':>8}")
     print(
-        f"O1-O6 study, beta identity, 1 process:   {t1:6.2f} s  "
-        f"({fast1.evaluations} energy evaluations, {t1 / fast1.evaluations * 1e3:.1f} ms each)"
-    )
-    print(f"O1-O6 study, beta identity, 2 processes: {t2:6.2f} s")
-    best = min(t1, t2)
-    verdict = "OK" if best + t_build <= 10 else "MISSED"
-    print(f"  fastest with the build: {best + t_build:.2f} s (target <= 10 s: {verdict})")
-    same = all(
-        a.runs[s].E_J == b.runs[s].E_J
-        for a, b in zip(fast1.robots, fast2.robots, strict=True)
-        for s in a.runs
-    )
-    print(f"  1 and 2 processes give identical energies: {same}")
-    if args.skip_naive:
-        return
-    naive_cell = build(spec, NaiveCellRobot)
-    naive, tn = study(naive_cell, spec, 1)
-    diff = max(
-        abs(a.runs[s].E_J / b.runs[s].E_J - 1)
-        for a, b in zip(naive.robots, fast1.robots, strict=True)
-        for s in a.runs
+        f"{'Cell.energy (move home + wait, cached rest)':<58} {fast_med * 1e3:8.3f} ms {1:>7.0f}x"
     )
     print(
-        f"O1-O6 study, naive (Ruckig + MuJoCo per beta), 1 process: {tn:6.2f} s  "
-        f"({tn / naive.evaluations * 1e3:.1f} ms per evaluation)"
+        f"{'CellRobot.period (whole trace, periodic bus)':<58} {full_med * 1e3:8.3f} ms "
+        f"{full_med / fast_med:>7.0f}x"
     )
-    print(f"  speed-up of the identity: {tn / t1:.1f}x on 1 process, {tn / t2:.1f}x with 2")
-    print(f"  max relative energy difference naive vs identity: {diff:.1e}")
+    print(
+        f"{'naive: Ruckig + MuJoCo + whole drive per beta':<58} {naive_med * 1e3:8.3f} ms "
+        f"{naive_med / fast_med:>7.0f}x"
+    )
+    print(
+        f"  {len(draws)} random (robot, beta, T_b); naive on {len(naive_draws)} of them. "
+        f"Cell.energy target <= 0.5 ms: {'OK' if fast_med <= 5e-4 else 'MISSED'}; "
+        f"naive >= 100x: {'OK' if naive_med >= 100 * fast_med else 'MISSED'}"
+    )
+    print(f"  same energies: fast vs whole trace {d_full:.1e}, fast vs naive {d_naive:.1e} (rel)")
+    print(
+        f"O1-O6 study: {t_study:.3f} s ({study.evaluations} evaluations; target <= 1 s: "
+        f"{'OK' if t_study <= 1.0 else 'MISSED'}); with whole-trace energies {t_ref:.2f} s "
+        f"({t_ref / t_study:.0f}x); largest beta_opt difference {100 * d_beta:.3f} %"
+    )
 
 
 if __name__ == "__main__":

@@ -1,12 +1,13 @@
-"""Benchmark of the drive chain's whole-trace call (target: 60 s at 1 kHz, 6 axes, <= 50 ms).
+"""Benchmark of the drive chain: whole trace (>= 10 M samples/s) and streaming (<= 10 us/robot).
 
 Prints the time of :func:`energy_sim.drive.simulate_drive` on a synthetic
-KR210-class cycle (with brake closings and chopper activity), the time of a
-naive pure-Python loop over the same equations measured in the same run, their
-ratio, a check that both give the same energy, and the cost of one streaming
-``DriveChain.step()``.
+KR210-class cycle (60 s at 1 kHz, 6 axes, with brake closings and chopper
+activity) as time samples per second, the time of a naive pure-Python loop over
+the same equations measured in the same run, their ratio, a check that both
+give the same energy, and the cost of one streaming step: ``DriveChain.step()``
+(one robot) and ``DriveBank.step()`` (four robots at once, per robot-step).
 
-    /work/venv/bin/python scripts/bench_drive.py [--seconds 60] [--dt 1e-3] [--repeats 15]
+    python scripts/bench_drive.py [--seconds 60] [--dt 1e-3] [--repeats 40]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import time
 import numpy as np
 
 from energy_sim.drive import (
+    DriveBank,
     DriveChain,
     DriveParams,
     brake_schedule,
@@ -91,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--dt", type=float, default=1e-3)
-    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--repeats", type=int, default=40)
     ap.add_argument("--T-b", type=float, default=5.0, dest="T_b")
     args = ap.parse_args(argv)
 
@@ -117,10 +119,22 @@ def main(argv: list[str] | None = None) -> int:
 
     chain = DriveChain(p, args.dt, avg=tr.avg)
     n_step = min(N, 5000)
+    chain.step(tau[0], omega[0], int(g[0]))  # compiled once before timing
     t0 = time.perf_counter()
     for j in range(n_step):
         chain.step(tau[j], omega[j], int(g[j]))
     step_us = (time.perf_counter() - t0) / n_step * 1e6
+    # the streaming face of a four-robot cell: one step for all robots at once
+    R = 4
+    bank = DriveBank([p] * R, args.dt, avg=[tr.avg] * R)
+    taus = np.stack([np.roll(tau, 997 * r, axis=0) for r in range(R)], axis=1)  # (N, R, n)
+    omegas = np.stack([np.roll(omega, 997 * r, axis=0) for r in range(R)], axis=1)
+    gammas = np.stack([np.roll(g, 997 * r) for r in range(R)], axis=1)
+    bank.step(taus[0], omegas[0], gammas[0])
+    t0 = time.perf_counter()
+    for j in range(n_step):
+        bank.step(taus[j], omegas[j], gammas[j])
+    bank_us = (time.perf_counter() - t0) / n_step * 1e6
 
     led = energy_ledger(tr)
     episodes = int(np.sum(np.diff(tr.gamma_D.astype(int), prepend=0) == 1))
@@ -136,9 +150,19 @@ def main(argv: list[str] | None = None) -> int:
         f"{'OK' if fast_ms <= TARGET_MS else 'MISSED'})"
     )
     print(f"naive pure-Python loop:       {naive_ms:.0f} ms")
-    print(f"ratio naive / vectorised:     {naive_ms / fast_ms:.0f}x")
+    print(f"ratio naive / compiled:       {naive_ms / fast_ms:.0f}x")
     print(f"energy check: |E_naive - E_ac| / E_ac = {abs(E_naive - led.E_ac_J) / led.E_ac_J:.1e}")
+    rate, best = N / (fast_ms * 1e-3), N / (min(times) * 1e-3)
+    print(
+        f"whole trace: {rate / 1e6:.1f} M time samples/s at the median, {best / 1e6:.1f} M/s at "
+        f"the best of {args.repeats} ({tau.shape[1]} axes; target >= 10 M/s: "
+        f"{'OK' if rate >= 1e7 else 'MISSED'}; this shared machine's timings vary up to 3x)"
+    )
     print(f"DriveChain.step(): {step_us:.1f} us per step ({n_step} steps)")
+    print(
+        f"DriveBank.step() of {R} robots: {bank_us:.1f} us per step = {bank_us / R:.1f} us per "
+        f"robot-step (target <= 10 us: {'OK' if bank_us / R <= 10 else 'MISSED'})"
+    )
     return 0
 
 

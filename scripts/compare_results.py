@@ -5,7 +5,8 @@ Usage: python scripts/compare_results.py A.json B.json [--rtol 1e-12]
 
 Used to check that a restructuring changed no result (docs/architecture.md):
 every number of A must equal B's within ``rtol`` relative (absolute for
-zeros), every string and key must be the same.
+zeros; ledger residuals, rounding noise around 0, within 1e-6 J), every string
+and key must be the same.
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ import math
 import sys
 from pathlib import Path
 from typing import Any
+
+#: Ledger residuals (an identity that is 0 up to rounding) are compared absolutely [J].
+RESIDUAL_ATOL_J = 1e-6
 
 
 def differences(a: Any, b: Any, rtol: float, path: str = "") -> list[str]:
@@ -39,6 +43,8 @@ def differences(a: Any, b: Any, rtol: float, path: str = "") -> list[str]:
     if not isinstance(b, int | float):
         return [f"{path}: {a!r} != {b!r}"]
     scale = max(abs(a), abs(b))
+    if path.endswith("residual_J"):  # rounding noise of an identity that is 0: absolute
+        return [] if abs(a - b) <= RESIDUAL_ATOL_J else [f"{path}: {a!r} != {b!r} (absolute)"]
     if math.isclose(a, b, rel_tol=rtol, abs_tol=rtol if scale == 0 else 0.0):
         return []
     return [f"{path}: {a!r} != {b!r} (rel {abs(a - b) / scale:.2e})"]

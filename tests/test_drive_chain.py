@@ -252,3 +252,47 @@ def test_per_sample_steps() -> None:
     assert np.array_equal(same.P_ac, fine.P_ac) and same.dt == fine.dt
     with pytest.raises(DriveError, match=r"dt_s\[3\] = 0.0 s: every step must be > 0"):
         simulate_drive(P, np.where(np.arange(N) == 3, 0.0, DT), load.tau_m, load.omega_m)
+
+
+@pytest.mark.parametrize("mode", ["fixed", "running"])
+def test_bank_of_robots_equals_separate_chains(mode: str) -> None:
+    """DriveBank (arrays over robots) = one DriveChain per robot, bit for bit."""
+    from energy_sim.drive.chain import DriveBank
+
+    loads = [_cycle(DT, T_b=T, seconds=8.0) for T in (2.0, 0.5, 5.0)]
+    params = [P, P, DriveParams(P_cab_W=300.0)]
+    wholes = [
+        simulate_drive(p, DT, ld.tau_m, ld.omega_m, br.gamma_br)
+        for p, (ld, br) in zip(params, loads, strict=True)
+    ]
+    avgs = [w.avg for w in wholes] if mode == "fixed" else "running"
+    bank = DriveBank(params, DT, avg=avgs)
+    chains = [
+        DriveChain(p, DT, avg=a)
+        for p, a in zip(params, avgs if mode == "fixed" else ["running"] * 3, strict=True)
+    ]
+    N = min(len(ld.moving) for ld, _ in loads)
+    for j in range(N):
+        tau = np.stack([ld.tau_m[j] for ld, _ in loads])
+        omega = np.stack([ld.omega_m[j] for ld, _ in loads])
+        gamma = np.array([br.gamma_br[j] for _, br in loads])
+        b = bank.step(tau, omega, gamma)
+        for r, chain in enumerate(chains):
+            s = chain.step(tau[r], omega[r], int(gamma[r]))
+            assert s.P_ac == b.P_ac[r] and s.U_dc == b.U_dc[r] and s.P_D == b.P_D[r]
+            np.testing.assert_array_equal(s.P_mel, b.P_mel[r])
+    assert bank.bus_states == tuple(c.bus_state for c in chains)
+
+
+def test_bank_rejects_bad_input() -> None:
+    from energy_sim.drive.chain import DriveBank
+
+    bank = DriveBank([P, P], DT)
+    with pytest.raises(DriveError, match=r"expected shapes \(2, 6\), \(2, 6\), \(2,\)"):
+        bank.step(np.zeros((3, 6)), np.zeros((3, 6)), np.ones(3))
+    with pytest.raises(DriveError, match="NaN or inf"):
+        bank.step(np.full((2, 6), np.nan), np.zeros((2, 6)), np.ones(2))
+    with pytest.raises(DriveError, match="must be 0 or 1"):
+        bank.step(np.zeros((2, 6)), np.zeros((2, 6)), np.array([1, 2]))
+    with pytest.raises(DriveError, match="cannot know the whole-run mean"):
+        DriveBank([P], DT, avg="run")  # type: ignore[arg-type]

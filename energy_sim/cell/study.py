@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from energy_sim.cell.period import Cell, PeriodRun
+from energy_sim.cell.period import Cell, PeriodEnergy
 from energy_sim.cell.timing import (
     LIFETIME_YEARS,
     STRATEGIES,
@@ -50,7 +50,7 @@ class RobotStudy:
     t_ah_s: float
     beta_opt: dict[float, BetaOptimum] = field(default_factory=dict)  # by T_b
     signature: dict[float, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    runs: dict[str, PeriodRun] = field(default_factory=dict)  # by strategy name
+    runs: dict[str, PeriodEnergy] = field(default_factory=dict)  # by strategy name
     wear: dict[str, BrakeWear] = field(default_factory=dict)  # by strategy name
 
     def change_pct(self, strategy: str) -> float:
@@ -176,7 +176,7 @@ def run_cell_study(
             total += len(betas)
         for s in STRATEGIES:
             beta = rs.beta_opt[s.T_b_s].beta if s.optimise_beta else 1.0
-            run = robot.period(beta, s.T_b_s, tm)
+            run = robot.energy(beta, s.T_b_s, tm)
             rs.runs[s.name] = run
             rs.wear[s.name] = brake_wear(
                 run.brake_cycles,
@@ -218,8 +218,13 @@ def _search(
 ) -> tuple[BetaOptimum, np.ndarray, np.ndarray]:
     """β_opt (51) of robot k at T_b, and the signature points evaluated on the way."""
     cache: dict[float, float] = {}
+    robot = cell.robots[k]
 
-    def energy(beta: float) -> float:
+    def energy(beta: float | np.ndarray) -> float | np.ndarray:
+        if np.ndim(beta):  # the coarse grid at once
+            values = robot.energies(beta, T_b, cell.timing)
+            cache.update(zip(np.asarray(beta).tolist(), values.tolist(), strict=True))
+            return values
         if beta not in cache:
             cache[beta] = cell.energy(k, beta, T_b)
         return cache[beta]
@@ -230,12 +235,12 @@ def _search(
         beta_min,
         grid_step,
         breakpoints=cell.timing.brake_breakpoints(k, T_b),
+        vectorized=True,
         candidates=CANDIDATES,
         fine_resolution=FINE_RESOLUTION,
     )
     lo = max(0.5 * beta_min, 0.02)
-    for b in np.linspace(lo, beta_min, forbidden_points, endpoint=False):
-        energy(float(b))
+    energy(np.linspace(lo, beta_min, forbidden_points, endpoint=False))
     betas = np.array(sorted(cache))
     return opt, betas, np.array([cache[b] for b in betas])
 
@@ -248,16 +253,10 @@ def decomposition(cell: Cell, k: int, betas: np.ndarray, T_b_s: float) -> dict[s
     at home with the brakes open, E_br = ∫P_br. Only the actuators, as in
     Sec. III (no inverter, bus, rectifier or cabinet terms).
     """
-    robot, t_o = cell.robots[k], cell.robots[k].timing.t_o_s
-    out = {"beta": np.asarray(betas, dtype=float), "E_m": [], "E_idle": [], "E_br": []}
-    for beta in out["beta"]:
-        run = robot.period(float(beta), T_b_s, cell.timing)
-        tr = run.trace
-        dt = tr.steps_s
-        mel = tr.P_mel.sum(axis=1) * dt
-        move = (tr.t >= t_o) & (tr.t < run.t_prog_end_s)
-        wait = tr.t >= run.t_prog_end_s
-        out["E_m"].append(float(mel[move].sum()))
-        out["E_idle"].append(float(mel[wait].sum()))
-        out["E_br"].append(float((tr.P_br * dt)[tr.t >= t_o].sum()))
-    return {key: np.asarray(v) for key, v in out.items()}
+    runs = [cell.period(k, float(b), T_b_s) for b in np.asarray(betas, dtype=float)]
+    return {
+        "beta": np.asarray(betas, dtype=float),
+        "E_m": np.array([r.E_m_J for r in runs]),
+        "E_idle": np.array([r.E_idle_J for r in runs]),
+        "E_br": np.array([r.E_br_J for r in runs]),
+    }

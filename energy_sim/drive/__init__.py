@@ -15,6 +15,8 @@ from energy_sim.drive.brakes import (
 )
 from energy_sim.drive.chain import (
     AverageCurrents,
+    BankSample,
+    DriveBank,
     DriveChain,
     DriveSample,
     PowerTrace,
@@ -46,12 +48,14 @@ __all__ = (
     "KR210_MOTORS",
     "T_MIN_S",
     "AverageCurrents",
+    "BankSample",
     "BrakeSchedule",
     "DcBus",
     "DcBusParams",
     "DcBusSample",
     "DcBusState",
     "DcBusTrace",
+    "DriveBank",
     "DriveChain",
     "DriveParams",
     "DriveSample",

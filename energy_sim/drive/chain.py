@@ -1,10 +1,10 @@
 """The drive chain of one robot: motor torque and speed in, grid power P_ac out.
 
-Two faces over one implementation: :func:`simulate_drive`
-evaluates a whole trace (sweeps), :class:`DriveChain` advances one step at a
-time (coupling in a MuJoCo step loop or the Gymnasium env). Both call the same
-per-sample functions below and the same DC-bus arithmetic, so they agree to
-rounding (in practice bit for bit).
+Three faces over one implementation: :func:`simulate_drive` evaluates a whole
+trace (sweeps, reports), :class:`DriveChain` advances one robot one step at a
+time, and :class:`DriveBank` advances several robots at once (coupling in a
+MuJoCo step loop or a Gymnasium env). All run the same compiled per-sample
+arithmetic of :mod:`energy_sim.drive.kernels`, so they agree bit for bit.
 
 Brakes closed (γ_br = 0) means drives off (Meike (34), see docs/errata.md): the
 motors, inverters, rectifier and brake coils draw nothing and the bus is held;
@@ -21,15 +21,22 @@ reference run's :class:`PowerTrace`, so that the two faces agree exactly).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 from collections.abc import Sequence
-from typing import Any, Literal, NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.drive.converters import load_losses
-from energy_sim.drive.dc_bus import DcBus, DcBusState, simulate_dc_bus, step_array
-from energy_sim.drive.motor import MotorConstants, MotorPower, motor_constants, motor_power
+from energy_sim.drive import kernels
+from energy_sim.drive.dc_bus import (
+    DcBusState,
+    bus_constants,
+    initial_state,
+    step_array,
+)
+from energy_sim.drive.motor import motor_constants
 from energy_sim.drive.params import DriveParams
 from energy_sim.exceptions import DriveError
 
@@ -123,73 +130,68 @@ class DriveSample(NamedTuple):
     I_dc_avg: float
 
 
-class _AxisConsts(NamedTuple):
-    """Per-axis constants in one layout: (n,) for a step, (n, 1) for axis-major traces."""
+class DriveConstants(NamedTuple):
+    """The constants of one robot's drive in the layouts of :mod:`energy_sim.drive.kernels`."""
 
-    motor: MotorConstants
-    inv_P: Array  #: P_inv,loss,N [W]
-    inv_I: Array  #: I_inv,N [A]
-    inv_k: Array  #: k_igbt [-]
-
-
-class _Consts:
-    """Per-robot constants stacked into arrays once."""
-
-    def __init__(self, p: DriveParams) -> None:
-        self.n = p.n_axes
-        m = motor_constants(p.motors)
-        fields = ("P_loss_N_W", "I_N_A", "k_igbt")
-        inv = [np.array([getattr(i, f) for i in p.inverters]) for f in fields]
-        self.row = _AxisConsts(m, *inv)
-        self.col = _AxisConsts(m.columns(), *(x[:, None] for x in inv))
-        r = p.rectifier
-        self.rec = (r.P_loss_N_W, r.I_N_A, r.k_rec)
-        self.P_br = p.P_br_W
-        self.P_cab = float(p.P_cab_W)
+    n: int  #: number of axes
+    K: Array  #: (n, 10) per-axis constants (AXIS_FIELDS)
+    B: Array  #: (7,) DC-bus constants (BUS_FIELDS)
+    Q: Array  #: (4,) rectifier constants (RECT_FIELDS)
+    P_br: float  #: brake coils while open [W]
+    P_cab: float  #: cabinet [W]
+    rec: tuple[float, float, float]  #: P_rec,loss,N [W], I_rec,N [A], k_rec [-]
 
 
-# --- per-sample stages shared by both faces: per-axis arrays are (n,) or (n, N) --------
-
-
-def _gate(tau: Array, omega: Array, on: Array | bool) -> tuple[Array, Array]:
-    """The one home of the brake gating of τ_m, ω_m: drives off with the brakes closed (34)."""
-    if on is True:
-        return tau, omega
-    return np.where(on, tau, 0.0), np.where(on, omega, 0.0)  # the brake holds the arm
-
-
-def _inverters(a: _AxisConsts, mp: MotorPower, I_avg: Array, on: Array | bool) -> Array:
-    loss = load_losses(a.inv_P, a.inv_I, a.inv_k, mp.I_ph, I_avg)  # Meike (22)
-    return loss if on is True else np.where(on, loss, 0.0)
-
-
-def _sum_axes(P: Array) -> Array:
-    out = np.array(P[0], dtype=float)
-    for i in range(1, P.shape[0]):
-        out += P[i]  # fixed order A1 + A2 + ... for both faces
-    return out
-
-
-def _grid(
-    c: _Consts, P_dc: Any, I_dc: Any, I_dc_avg: Any, on: Array | bool
-) -> tuple[Any, Any, Any, Any]:
-    P_rec_loss = np.where(on, load_losses(*c.rec, I_dc, I_dc_avg), 0.0)  # Meike (33), (22)
-    P_rec = P_dc + P_rec_loss  # Meike (33)
-    P_br = np.where(on, c.P_br, 0.0)
-    P_ac = P_rec + P_br + c.P_cab  # Meike (34): γ_br·(P_rec + P_br) + P_cab
-    return P_rec_loss, P_rec, P_br, P_ac
+@functools.lru_cache(maxsize=256)
+def drive_constants(p: DriveParams) -> DriveConstants:
+    """Stack ``p`` into the kernels' arrays (cached: parameters are frozen)."""
+    mc = motor_constants(p.motors)
+    inv_P = np.array([i.P_loss_N_W for i in p.inverters])
+    inv_I = np.array([i.I_N_A for i in p.inverters])
+    inv_k = np.array([i.k_igbt for i in p.inverters])
+    K = np.column_stack(
+        [
+            mc.k_t,
+            3.0 * mc.R_s,  # Meike (18)
+            mc.P_Fe_N / mc.omega_N,  # Meike (19)
+            mc.k_add,
+            inv_P * inv_k / (inv_I * inv_I),  # Meike (22), current-squared part
+            inv_P * (1.0 - inv_k),  # Meike (22), average-current part
+            inv_I,
+            1.0 / mc.k_t,
+            1.0 / (1.0 - mc.k_add),  # Meike (21) motoring
+            1.0 / (1.0 + mc.k_add),  # Meike (21) braking
+        ]
+    )
+    r = p.rectifier
+    B = bus_constants(p.bus)
+    Q = np.array(
+        [
+            r.P_loss_N_W * r.k_rec / (r.I_N_A * r.I_N_A),
+            r.P_loss_N_W * (1.0 - r.k_rec),
+            r.I_N_A,
+            B[kernels.B_UD],
+        ]
+    )
+    for a in (K, B, Q):
+        a.setflags(write=False)
+    rec = (r.P_loss_N_W, r.I_N_A, r.k_rec)
+    return DriveConstants(p.n_axes, K, B, Q, p.P_br_W, float(p.P_cab_W), rec)
 
 
 def _check_loads(tau_m: ArrayLike, omega_m: ArrayLike, n: int) -> tuple[Array, Array]:
-    tau = np.asarray(tau_m, dtype=float)
-    omega = np.asarray(omega_m, dtype=float)
+    tau = np.ascontiguousarray(tau_m, dtype=float)
+    omega = np.ascontiguousarray(omega_m, dtype=float)
     if tau.ndim != 2 or tau.shape[1] != n or omega.shape != tau.shape or tau.shape[0] == 0:
         raise DriveError(
             f"tau_m, omega_m: expected equal shapes (N >= 1, {n}), got {tau.shape} and "
             f"{omega.shape}"
         )
-    if not (np.isfinite(tau).all() and np.isfinite(omega).all()):
-        raise DriveError("tau_m, omega_m: contain NaN or inf")
+    # a finite sum means every value is finite (NaN and inf propagate); check
+    # element by element only when the sum is not finite (it may overflow)
+    if not (math.isfinite(np.sum(tau)) and math.isfinite(np.sum(omega))):
+        if not (np.isfinite(tau).all() and np.isfinite(omega).all()):
+            raise DriveError("tau_m, omega_m: contain NaN or inf")
     return tau, omega
 
 
@@ -213,86 +215,89 @@ def simulate_drive(
         tau_m_Nm: motor shaft torques τ_m (N, n) [N·m], Meike (5a).
         omega_m_rad_s: motor speeds ω_m (N, n) [rad/s], Meike (5b).
         gamma_br: brake state (N,) 0/1 (see :func:`brake_schedule`); default all open.
-        avg: average currents of (22)/(33): "run", "running" or fixed values.
+        avg: average currents of (22)/(33): "run" (time-weighted means over the
+            trace), "running" (causal means) or fixed values.
         t0_s: time of the first sample [s].
         bus_state: DC-bus start state; default Meike (28).
     """
-    c = _Consts(params)
+    c = drive_constants(params)
     tau, omega = _check_loads(tau_m_Nm, omega_m_rad_s, c.n)
     N = tau.shape[0]
     if gamma_br is None:
         g = np.ones(N, dtype=np.int8)
     else:
         g = np.asarray(gamma_br)
-        if g.shape != (N,) or not np.isin(g, (0, 1)).all():
+        if g.shape != (N,) or not (g.min() >= 0 and g.max() <= 1 and np.all(g == g.astype(int))):
             raise DriveError(f"gamma_br: expected shape ({N},) of 0/1, got {g.shape}")
         g = g.astype(np.int8)
-    on: Array | bool = True if g.all() else g.astype(bool)  # (N,) broadcasts over (n, N)
-
+    on = g.astype(bool)
     steps = step_array(dt_s, N)
     uniform = steps.ndim == 0
-    # Axis-major (n, N) storage: per-axis constants broadcast as contiguous rows.
-    tau_T, omega_T = _gate(np.ascontiguousarray(tau.T), np.ascontiguousarray(omega.T), on)
-    mp = motor_power(c.col.motor, tau_T, omega_T)  # Meike (16)-(21)
-    # averages over time: plain sample means on a uniform grid, else Δt-weighted
-    weight = np.ones(N) if uniform else steps
-    count = np.cumsum(weight)
+    dts = np.full(N, float(steps)) if uniform else steps
+    I_fixed, Idc_fixed = np.zeros(c.n), 0.0
     if isinstance(avg, AverageCurrents):
-        I_avg = np.asarray(avg.I_ph_A, dtype=float)
-        I_avg = I_avg[:, None] if I_avg.shape == (c.n,) else I_avg.T
-        if I_avg.shape not in ((c.n, 1), (c.n, N)):
-            raise DriveError(f"avg.I_ph_A: expected shape ({c.n},) or ({N}, {c.n})")
-    elif avg == "run" and uniform:
-        I_avg = np.mean(np.abs(mp.I_ph), axis=1)[:, None]
+        I_fixed = np.asarray(avg.I_ph_A, dtype=float)
+        if I_fixed.shape != (c.n,):
+            raise DriveError(f"avg.I_ph_A: expected shape ({c.n},), got {I_fixed.shape}")
+        Idc_fixed, mode = float(avg.I_dc_A), kernels.AVG_FIXED
     elif avg == "run":
-        I_avg = (np.abs(mp.I_ph) @ weight / count[-1])[:, None]
+        mode = kernels.AVG_RUN
     elif avg == "running":
-        I_avg = np.cumsum(np.abs(mp.I_ph) * weight, axis=1) / count
+        mode = kernels.AVG_RUNNING
     else:
         raise DriveError(f"avg = {avg!r}: must be 'run', 'running' or AverageCurrents")
-    P_inv_loss = _inverters(c.col, mp, I_avg, on)
-    P_inv = _sum_axes(mp.P_mel + P_inv_loss)  # Meike (23)
-
-    bus = simulate_dc_bus(params.bus, steps, P_inv, enabled=g.astype(bool), state=bus_state)
-    if isinstance(avg, AverageCurrents):
-        I_dc_avg = np.asarray(avg.I_dc_A, dtype=float)
-    elif avg == "run" and uniform:
-        I_dc_avg = float(np.mean(bus.I_dc))
-    elif avg == "run":
-        I_dc_avg = float(bus.I_dc @ weight / count[-1])
+    st = initial_state(params.bus) if bus_state is None else bus_state
+    # one block for every output (one large allocation is cheaper to fault in)
+    n_a, n_s = 9 * N * c.n, len(kernels.TRACE_FIELDS) * N
+    n_I = N * c.n if mode == kernels.AVG_RUNNING else c.n
+    block = np.empty(n_a + n_s + n_I)
+    a_out = block[:n_a].reshape(9, N, c.n)
+    s_out = block[n_a : n_a + n_s].reshape(len(kernels.TRACE_FIELDS), N)
+    I_out = block[n_a + n_s :].reshape(-1, c.n)
+    S, m, gD, I_avg, I_dc_avg = kernels.run_trace(
+        tau,
+        omega,
+        on,
+        dts,
+        c.K,
+        I_fixed,
+        Idc_fixed,
+        mode,
+        uniform,
+        c.B,
+        c.Q,
+        c.P_br,
+        c.P_cab,
+        float(st.S_J),
+        float(st.m_J),
+        int(st.gamma_D),
+        a_out,
+        s_out,
+        I_out,
+    )
+    row = dict(zip(kernels.TRACE_FIELDS, s_out, strict=True))
+    if mode == kernels.AVG_RUNNING:
+        averages = AverageCurrents(I_out, row["I_dc_avg"])
     else:
-        I_dc_avg = np.cumsum(bus.I_dc * weight) / count
-    P_rec_loss, P_rec, P_br, P_ac = _grid(c, bus.P_dc, bus.I_dc, I_dc_avg, on)
+        averages = AverageCurrents(I_avg, float(I_dc_avg))
     return PowerTrace(
         t=t0_s + (float(steps) * np.arange(N) if uniform else _start_times(steps)),
         dt=float(steps) if uniform else steps,
-        P_ac=P_ac,
-        P_rec=P_rec,
-        P_rec_loss=P_rec_loss,
-        P_dc=bus.P_dc,
-        P_C=bus.P_C,
-        P_D=bus.P_D,
-        P_inv=P_inv,
-        P_br=np.broadcast_to(P_br, (N,)).copy(),
-        P_cab=np.full(N, c.P_cab),
-        U_dc=bus.U_dc,
-        U_C=bus.U_C,
-        W_C=bus.W_C,
-        I_dc=bus.I_dc,
+        **{f: row[f] for f in kernels.TRACE_FIELDS[:13]},  # P_ac .. I_dc
         gamma_br=g,
-        gamma_D=bus.gamma_D,
-        P_m=mp.P_m.T,
-        P_mel=mp.P_mel.T,
-        P_Cu=mp.P_Cu.T,
-        P_Fe=mp.P_Fe.T,
-        P_add=mp.P_add.T,
-        P_inv_loss=P_inv_loss.T,
-        I_ph=mp.I_ph.T,
-        tau_m=tau_T.T,
-        omega_m=omega_T.T,
-        W_C0=bus.W_C0,
-        avg=AverageCurrents(I_avg[:, 0] if I_avg.shape[1] == 1 else I_avg.T, I_dc_avg),
-        bus_final=bus.final,
+        gamma_D=row["gamma_D"].astype(np.int8),
+        P_m=a_out[1],
+        P_mel=a_out[4],
+        P_Cu=a_out[2],
+        P_Fe=a_out[3],
+        P_add=a_out[5],
+        P_inv_loss=a_out[6],
+        I_ph=a_out[0],
+        tau_m=a_out[7],
+        omega_m=a_out[8],
+        W_C0=float(c.B[kernels.B_WD]) + (st.S_J - st.m_J),
+        avg=averages,
+        bus_final=DcBusState(float(S), float(m), int(gD)),
     )
 
 
@@ -301,8 +306,170 @@ def _start_times(steps: Array) -> Array:
     return np.concatenate(([0.0], np.cumsum(steps[:-1])))
 
 
+class BankSample(NamedTuple):
+    """One step of a :class:`DriveBank`: per robot (R,) and per robot and axis (R, n).
+
+    The arrays are the bank's output buffers: the next step overwrites them
+    (copy what you keep).
+    """
+
+    P_ac: Array  #: grid power [W], Meike (34)
+    P_rec: Array
+    P_rec_loss: Array
+    P_dc: Array
+    P_C: Array
+    P_D: Array
+    P_inv: Array
+    P_br: Array
+    P_cab: Array
+    U_dc: Array
+    U_C: Array
+    W_C: Array
+    I_dc: Array
+    gamma_br: Array
+    gamma_D: Array
+    I_dc_avg: Array
+    I_ph: Array  #: (R, n)
+    P_m: Array
+    P_Cu: Array
+    P_Fe: Array
+    P_mel: Array
+    P_add: Array
+    P_inv_loss: Array
+    tau_m: Array
+    omega_m: Array
+    I_ph_avg: Array
+
+
+_SCALARS = BankSample._fields[:16]
+_AXES = BankSample._fields[16:]
+
+
+class DriveBank:
+    """The drive chains of R robots, stepped together (the streaming face).
+
+    One :meth:`step` advances every robot by Δt with arrays over robots: motor
+    torques and speeds (R, n), brake states (R,). Each robot keeps its own DC
+    bus; the numbers equal R separate :class:`DriveChain` (and the whole-trace
+    :func:`simulate_drive` with the same ``avg``). ``avg``: "running" (causal
+    means, the default) or one fixed :class:`AverageCurrents` per robot.
+    """
+
+    def __init__(
+        self,
+        params: Sequence[DriveParams],
+        dt_s: float,
+        *,
+        avg: Sequence[AverageCurrents] | Literal["running"] = "running",
+        bus_states: Sequence[DcBusState] | None = None,
+    ) -> None:
+        params = tuple(params)
+        if not params:
+            raise DriveError("params: need at least one robot's DriveParams")
+        consts = [drive_constants(p) for p in params]
+        n = consts[0].n
+        if any(c.n != n for c in consts):
+            raise DriveError(
+                f"params: every robot needs the same number of axes, got {[c.n for c in consts]}"
+            )
+        R = len(params)
+        self.dt = float(step_array(dt_s, 1))
+        self.n_robots, self.n_axes = R, n
+        self._K = np.ascontiguousarray(np.stack([c.K for c in consts]))
+        self._B = np.ascontiguousarray(np.stack([c.B for c in consts]))
+        self._Q = np.ascontiguousarray(np.stack([c.Q for c in consts]))
+        self._P_br = np.array([c.P_br for c in consts])
+        self._P_cab = np.array([c.P_cab for c in consts])
+        if isinstance(avg, str):
+            if avg != "running":
+                raise DriveError(
+                    f"avg = {avg!r}: a streaming step() cannot know the whole-run mean; pass "
+                    "'running' or AverageCurrents (e.g. PowerTrace.avg of a reference run)"
+                )
+            self._running = True
+            self._I_fixed = np.zeros((R, n))
+            self._Idc_fixed = np.zeros(R)
+        else:
+            avg = tuple(avg)
+            if len(avg) != R or any(np.shape(a.I_ph_A) != (n,) for a in avg):
+                raise DriveError(
+                    f"avg: need one AverageCurrents with I_ph_A of shape ({n},) per robot ({R})"
+                )
+            self._running = False
+            self._I_fixed = np.array([np.asarray(a.I_ph_A, dtype=float) for a in avg])
+            self._Idc_fixed = np.array([float(a.I_dc_A) for a in avg])
+        states = [initial_state(p.bus) for p in params] if bus_states is None else list(bus_states)
+        if len(states) != R:
+            raise DriveError(f"bus_states: need {R} states, got {len(states)}")
+        self._S = np.array([float(s.S_J) for s in states])
+        self._m = np.array([float(s.m_J) for s in states])
+        self._g = np.array([int(s.gamma_D) for s in states], dtype=np.int64)
+        self.W_C0 = self._B[:, kernels.B_WD] + (self._S - self._m)
+        self._I_sum = np.zeros((R, n))
+        self._Idc_sum = np.zeros(R)
+        self.steps = 0
+        self._a = np.empty((10, R, n))
+        self._s = np.empty((16, R))
+        self._sample = BankSample(
+            *(self._s[k] for k in range(16)),
+            *(self._a[k] for k in (0, 1, 2, 3, 4, 5, 6, 7, 8, 9)),
+        )
+
+    @property
+    def bus_states(self) -> tuple[DcBusState, ...]:
+        """Each robot's DC-bus state now."""
+        return tuple(
+            DcBusState(float(S), float(m), int(g))
+            for S, m, g in zip(self._S, self._m, self._g, strict=True)
+        )
+
+    def step(
+        self, tau_m_Nm: ArrayLike, omega_m_rad_s: ArrayLike, gamma_br: ArrayLike
+    ) -> BankSample:
+        """Advance every robot one Δt: torques, speeds (R, n) [N·m, rad/s], brakes (R,) 0/1."""
+        R, n = self.n_robots, self.n_axes
+        tau = np.asarray(tau_m_Nm, dtype=float)
+        omega = np.asarray(omega_m_rad_s, dtype=float)
+        on = np.asarray(gamma_br)
+        if tau.shape != (R, n) or omega.shape != (R, n) or on.shape != (R,):
+            raise DriveError(
+                f"tau_m, omega_m, gamma_br: expected shapes ({R}, {n}), ({R}, {n}), ({R},), "
+                f"got {tau.shape}, {omega.shape}, {on.shape}"
+            )
+        if not (np.isfinite(tau).all() and np.isfinite(omega).all()):
+            raise DriveError("tau_m, omega_m: contain NaN or inf")
+        if on.dtype != bool:
+            if not np.isin(on, (0, 1)).all():
+                raise DriveError(f"gamma_br = {on.tolist()!r}: every value must be 0 or 1")
+            on = on.astype(bool)
+        self.steps += 1
+        kernels.step_bank(
+            tau,
+            omega,
+            on,
+            self.dt,
+            self._K,
+            self._I_fixed,
+            self._running,
+            self._I_sum,
+            float(self.steps),
+            self._B,
+            self._Q,
+            self._Idc_fixed,
+            self._Idc_sum,
+            self._P_br,
+            self._P_cab,
+            self._S,
+            self._m,
+            self._g,
+            self._a,
+            self._s,
+        )
+        return self._sample
+
+
 class DriveChain:
-    """Streaming drive chain (the ``step()`` face) of one robot.
+    """Streaming drive chain (the ``step()`` face) of one robot: a one-robot :class:`DriveBank`.
 
     ``avg``: "running" (default) or fixed :class:`AverageCurrents`; "run" is
     unknown before the run ends and is refused. With the same inputs,
@@ -317,80 +484,69 @@ class DriveChain:
         avg: AverageCurrents | Literal["running"] = "running",
         bus_state: DcBusState | None = None,
     ) -> None:
-        if not isinstance(avg, AverageCurrents) and avg != "running":
-            raise DriveError(
-                f"avg = {avg!r}: a streaming step() cannot know the whole-run mean; pass "
-                "'running' or AverageCurrents (e.g. PowerTrace.avg of a reference run)"
-            )
-        self._c = _Consts(params)
-        if isinstance(avg, AverageCurrents) and np.shape(avg.I_ph_A) != (self._c.n,):
-            raise DriveError(
-                f"avg.I_ph_A: a step() needs fixed values of shape ({self._c.n},), "
-                f"got {np.shape(avg.I_ph_A)}"
-            )
+        if isinstance(avg, AverageCurrents):
+            if np.shape(avg.I_ph_A) != (params.n_axes,):
+                raise DriveError(
+                    f"avg.I_ph_A: a step() needs fixed values of shape ({params.n_axes},), "
+                    f"got {np.shape(avg.I_ph_A)}"
+                )
+            bank_avg: Sequence[AverageCurrents] | str = (avg,)
+        else:
+            bank_avg = avg
         self._avg = avg
-        self.dt = float(dt_s)
-        self._bus = DcBus(params.bus, dt_s, state=bus_state)
-        self._W_C0 = self._bus.W_C_J
-        self._count = 0
-        self._sum_I = np.zeros(self._c.n)
-        self._sum_dc = 0.0
+        self._bank = DriveBank(
+            (params,),
+            dt_s,
+            avg=bank_avg,  # type: ignore[arg-type]
+            bus_states=None if bus_state is None else (bus_state,),
+        )
+        self.dt = self._bank.dt
+        self._W_C0 = float(self._bank.W_C0[0])
+        self._on = np.ones(1, dtype=bool)
 
     def step(self, tau_m_Nm: ArrayLike, omega_m_rad_s: ArrayLike, gamma_br: int = 1) -> DriveSample:
         """Advance one Δt with motor torques (n,) [N·m] and speeds (n,) [rad/s]."""
-        c = self._c
+        n = self._bank.n_axes
         tau = np.asarray(tau_m_Nm, dtype=float)
         omega = np.asarray(omega_m_rad_s, dtype=float)
-        if tau.shape != (c.n,) or omega.shape != (c.n,):
-            raise DriveError(f"tau_m, omega_m: expected shape ({c.n},), got {tau.shape}")
+        if tau.shape != (n,) or omega.shape != (n,):
+            raise DriveError(f"tau_m, omega_m: expected shape ({n},), got {tau.shape}")
         if gamma_br not in (0, 1):
             raise DriveError(f"gamma_br = {gamma_br!r}: must be 0 or 1")
-        on: bool = bool(gamma_br)
-        tau, omega = _gate(tau, omega, on)
-        mp = motor_power(c.row.motor, tau, omega)  # Meike (16)-(21)
-        self._count += 1
-        if isinstance(self._avg, AverageCurrents):
-            I_avg = np.asarray(self._avg.I_ph_A, dtype=float)
-        else:
-            self._sum_I += np.abs(mp.I_ph)
-            I_avg = self._sum_I / float(self._count)
-        P_inv_loss = _inverters(c.row, mp, I_avg, on)
-        P_inv = float(_sum_axes(mp.P_mel + P_inv_loss))  # Meike (23)
-        b = self._bus.step(P_inv, enabled=on)
-        if isinstance(self._avg, AverageCurrents):
-            I_dc_avg = float(self._avg.I_dc_A)
-        else:
-            self._sum_dc += b.I_dc
-            I_dc_avg = self._sum_dc / float(self._count)
-        P_rec_loss, P_rec, P_br, P_ac = _grid(c, b.P_dc, b.I_dc, I_dc_avg, on)
+        self._on[0] = bool(gamma_br)
+        b = self._bank.step(tau[None, :], omega[None, :], self._on)
         return DriveSample(
-            float(P_ac),
-            float(P_rec),
-            float(P_rec_loss),
-            b.P_dc,
-            b.P_C,
-            b.P_D,
-            P_inv,
-            float(P_br),
-            c.P_cab,
-            b.U_dc,
-            b.U_C,
-            b.W_C,
-            b.I_dc,
-            int(on),
-            b.gamma_D,
-            mp.P_m,
-            mp.P_mel,
-            mp.P_Cu,
-            mp.P_Fe,
-            mp.P_add,
-            P_inv_loss,
-            mp.I_ph,
-            tau,
-            omega,
-            I_avg,
-            I_dc_avg,
+            float(b.P_ac[0]),
+            float(b.P_rec[0]),
+            float(b.P_rec_loss[0]),
+            float(b.P_dc[0]),
+            float(b.P_C[0]),
+            float(b.P_D[0]),
+            float(b.P_inv[0]),
+            float(b.P_br[0]),
+            float(b.P_cab[0]),
+            float(b.U_dc[0]),
+            float(b.U_C[0]),
+            float(b.W_C[0]),
+            float(b.I_dc[0]),
+            int(b.gamma_br[0]),
+            int(b.gamma_D[0]),
+            b.P_m[0].copy(),
+            b.P_mel[0].copy(),
+            b.P_Cu[0].copy(),
+            b.P_Fe[0].copy(),
+            b.P_add[0].copy(),
+            b.P_inv_loss[0].copy(),
+            b.I_ph[0].copy(),
+            b.tau_m[0].copy(),
+            b.omega_m[0].copy(),
+            b.I_ph_avg[0].copy(),
+            float(b.I_dc_avg[0]),
         )
+
+    @property
+    def bus_state(self) -> DcBusState:
+        return self._bank.bus_states[0]
 
     def collect(self, samples: Sequence[DriveSample], t0_s: float = 0.0) -> PowerTrace:
         """Stack the samples of one run of this chain (from its start) into a PowerTrace."""
@@ -407,7 +563,7 @@ class DriveChain:
             gamma_D=col["gamma_D"].astype(np.int8),
             W_C0=self._W_C0,
             avg=avg,
-            bus_final=self._bus.state,
+            bus_final=self.bus_state,
             **{
                 f: col[f]
                 for f in DriveSample._fields

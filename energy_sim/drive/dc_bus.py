@@ -20,25 +20,23 @@ the capacitor energy W_C = ½·C_dc·U_C² never falls below W_d = ½·C_dc·U_d
 Without the chopper, the excess energy E = W_C − W_d follows the Lindley
 recursion E_j = max(0, E_[j-1] + x_j), x_j = −P_inv,j·Δt. With S_j = Σ x (running
 sum) and m_j = min(−E_0, min S) (running minimum) it is E_j = S_j − m_j, and the
-rectifier energy of step j is exactly m_[j-1] − m_j >= 0. The whole-trace call
-evaluates this with ``np.cumsum`` / ``np.minimum.accumulate`` and hands only the
-rare chopper steps to a scalar loop; :class:`DcBus` (the streaming face) runs
-the same (S, m) arithmetic one step at a time, so both give identical numbers.
+rectifier energy of step j is exactly m_[j-1] − m_j >= 0. Both faces run this
+(S, m) arithmetic in the compiled :func:`energy_sim.drive.kernels.bus_step`,
+so they give identical numbers.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, ClassVar, NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from energy_sim.checks import SCHEMA_CONFIG, check_fraction, check_positive
+from energy_sim.drive import kernels
 from energy_sim.exceptions import DriveError, ParameterError
-
-_MIN_CHUNK = 64  # samples looked ahead after a chopper stretch (doubles while quiet)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,24 +116,22 @@ class DcBusTrace(NamedTuple):
     final: DcBusState  #: state after the last sample (to continue a run)
 
 
-#: energy tolerance [J] of the U_off comparison: a chopper step that ends exactly at
-#: U_off (see :func:`_advance`) must read as "off" despite rounding.
-_E_TOL_J = 1e-9
-
-
-class _Consts:
-    """Step constants shared by both faces (same floating-point operations)."""
-
-    def __init__(self, bus: DcBusParams, dt_s: float) -> None:
-        check_positive("dt_s", dt_s, "s")
-        self.dt = float(dt_s)
-        self.C = bus.C_dc_F
-        self.U_d = bus.U_dcd_V
-        self.W_d = 0.5 * self.C * self.U_d**2
-        self.E_on = 0.5 * self.C * bus.U_on_V**2 - self.W_d  # U_C >= U_on  <=>  E >= E_on
-        self.E_off = 0.5 * self.C * bus.U_off_V**2 - self.W_d
-        self.kD = 2.0 * bus.d_chopper / (self.C * bus.R_D_ohm)  # Meike (32): P_D = kD·W_C
-        self.rip = 1.0 / (12.0 * bus.f_Hz * self.C)  # Meike (26)-(27): U_r = I_dc·rip
+def bus_constants(bus: DcBusParams) -> np.ndarray:
+    """The bus constants of :mod:`energy_sim.drive.kernels` (``BUS_FIELDS``), shape (7,)."""
+    C = bus.C_dc_F
+    U_d = bus.U_dcd_V
+    W_d = 0.5 * C * U_d**2
+    return np.array(
+        [
+            W_d,
+            0.5 * C * bus.U_on_V**2 - W_d,  # U_C >= U_on  <=>  E >= E_on
+            0.5 * C * bus.U_off_V**2 - W_d,
+            2.0 * bus.d_chopper / (C * bus.R_D_ohm),  # Meike (32): P_D = kD·W_C
+            C,
+            U_d,
+            1.0 / (12.0 * bus.f_Hz * C),  # Meike (26)-(27): U_r = I_dc·rip
+        ]
+    )
 
 
 def initial_state(bus: DcBusParams) -> DcBusState:
@@ -144,49 +140,14 @@ def initial_state(bus: DcBusParams) -> DcBusState:
     return DcBusState(S_J=0.0, m_J=-E_0, gamma_D=0)
 
 
-def _advance(
-    k: _Consts, S: float, m: float, gD: int, P: float, enabled: bool, dt: float | None = None
-) -> tuple[float, float, int, float]:
-    """One step of Δt = ``dt`` (default the bus's step) on Python floats.
-
-    Returns (S, m, γ_D, P_D).
-    """
-    dt = k.dt if dt is None else dt
-    if enabled and (gD or S - m >= k.E_on):
-        E = S - m
-        gD = 1 if E >= k.E_on else (0 if E <= k.E_off + _E_TOL_J else gD)  # Meike (31)
-    else:
-        gD = 0
-    if gD:
-        P_D = k.kD * (k.W_d + (S - m))  # Meike (32), U² = 2·W_C/C
-        # The chopper switches at U_off within the step (its hysteresis acts on a
-        # microsecond scale): it drains at most down to E_off, so one step's
-        # drain does not depend on Δt (a 12.5 ms step at β = 0.08 would
-        # otherwise drain ~10x the whole U_off..U_on band).
-        P_D = min(P_D, max((S - m) - P * dt - k.E_off, 0.0) / dt)
-        S = S + -((P + P_D) * dt)  # Meike (29), P_dc split off by the minimum
-    else:
-        P_D = 0.0
-        S = S + -(P * dt)
-    return S, min(m, S), gD, P_D
-
-
-def _outputs(
-    k: _Consts, S: Any, m: Any, m_prev: Any, E_prev: Any, dt: Any = None
-) -> tuple[Any, ...]:
-    """(U_dc, U_C, W_C, P_dc, P_C, I_dc) from the (S, m) sequence; same code for both faces.
-
-    ``dt``: the step(s) [s], scalar or (N,); default the bus's step.
-    """
-    dt = k.dt if dt is None else dt
-    E = S - m
-    W_C = k.W_d + E
-    U_C = np.sqrt(2.0 * W_C / k.C)
-    P_dc = (m_prev - m) / dt  # rectifier fills what the clamp at W_d adds, >= 0
-    P_C = (E_prev - E) / dt  # Meike (30)
-    I_dc = P_dc / k.U_d
-    U_dc = U_C - I_dc * k.rip  # Meike (26)-(27) with X = U_dc,d/I_dc: U_r = I_dc/(12 f C)
-    return U_dc, U_C, W_C, P_dc, P_C, I_dc
+def bus_outputs(B: np.ndarray, s_out: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(U_dc, U_C, W_C, P_dc, P_C, P_D, I_dc, γ_D) from a kernel's s_out (7, N)."""
+    P_dc = s_out[2]
+    I_dc = P_dc / B[kernels.B_UD]
+    U_C = s_out[6]
+    U_dc = U_C - I_dc * B[kernels.B_RIP]  # Meike (26)-(27), X = U_dc,d/I_dc
+    W_C = B[kernels.B_WD] + s_out[4]
+    return U_dc, U_C, W_C, P_dc, s_out[3], s_out[1], I_dc, s_out[5].astype(np.int8)
 
 
 def simulate_dc_bus(
@@ -212,61 +173,25 @@ def simulate_dc_bus(
     en = np.ones(N, dtype=bool) if enabled is None else np.asarray(enabled, dtype=bool)
     if en.shape != (N,):
         raise DriveError(f"enabled: expected shape ({N},), got {en.shape}")
-    steps = step_array(dt_s, N)
-    k = _Consts(bus, float(steps) if steps.ndim == 0 else float(steps.min()))
-    dts = steps if steps.ndim == 1 else None  # None: uniform, k.dt
+    if not np.all(np.isfinite(P)):
+        raise DriveError("P_inv: contains NaN or inf")
+    dts = np.broadcast_to(step_array(dt_s, N), (N,)).astype(float)
+    B = bus_constants(bus)
     st = initial_state(bus) if state is None else state
-    P = np.where(en, P, 0.0)
-    x = -(P * (k.dt if dts is None else dts))  # Lindley increments without chopper
-    en_next = np.zeros(N, dtype=bool)
-    en_next[:-1] = en[1:]
-
-    S_out = np.empty(N)
-    m_out = np.empty(N)
-    gD_out = np.zeros(N, dtype=np.int8)
-    PD_out = np.zeros(N)
-    S, m, gD = float(st.S_J), float(st.m_J), int(st.gamma_D)
-    j, chunk = 0, N
-    while j < N:
-        if en[j] and (gD or S - m >= k.E_on):  # chopper stretch: scalar loop
-            S, m, gD, P_D = _advance(
-                k, S, m, gD, float(P[j]), True, None if dts is None else float(dts[j])
-            )
-            S_out[j], m_out[j], gD_out[j], PD_out[j] = S, m, gD, P_D
-            j += 1
-            continue
-        gD = 0
-        n = min(chunk, N - j)
-        Sc = x[j : j + n].copy()
-        Sc[0] += S
-        np.cumsum(Sc, out=Sc)
-        mc = np.minimum.accumulate(Sc)
-        np.minimum(mc, m, out=mc)
-        trip = (Sc - mc >= k.E_on) & en_next[j : j + n]  # chopper on at the next step
-        i = int(np.argmax(trip))
-        if trip[i]:
-            n, chunk = i + 1, _MIN_CHUNK
-        else:
-            chunk *= 2
-        S_out[j : j + n] = Sc[:n]
-        m_out[j : j + n] = mc[:n]
-        S, m = float(Sc[n - 1]), float(mc[n - 1])
-        j += n
-
-    m_prev = np.concatenate(([st.m_J], m_out[:-1]))
-    E_prev = np.concatenate(([st.S_J - st.m_J], (S_out - m_out)[:-1]))
-    U_dc, U_C, W_C, P_dc, P_C, I_dc = _outputs(k, S_out, m_out, m_prev, E_prev, dts)
+    s_out = np.empty((7, N))
+    S, m, gD = kernels.run_bus(P, en, dts, B, float(st.S_J), float(st.m_J), int(st.gamma_D), s_out)
+    U_dc, U_C, W_C, P_dc, P_C, P_D, I_dc, g = bus_outputs(B, s_out)
     return DcBusTrace(
         U_dc=U_dc,
         U_C=U_C,
         W_C=W_C,
         P_dc=P_dc,
         P_C=P_C,
-        P_D=PD_out,
+        P_D=P_D,
         I_dc=I_dc,
-        gamma_D=gD_out,
-        W_C0=k.W_d + (st.S_J - st.m_J),
-        final=DcBusState(S, m, gD),
+        gamma_D=g,
+        W_C0=B[kernels.B_WD] + (st.S_J - st.m_J),
+        final=DcBusState(float(S), float(m), int(gD)),
     )
 
 
@@ -303,23 +228,35 @@ class DcBus:
     """Streaming DC bus (the ``step()`` face); same numbers as :func:`simulate_dc_bus`."""
 
     def __init__(self, bus: DcBusParams, dt_s: float, state: DcBusState | None = None) -> None:
-        self._k = _Consts(bus, dt_s)
+        self.dt = check_positive("dt_s", dt_s, "s")
+        self._B = bus_constants(bus)
         self.state: DcBusState = initial_state(bus) if state is None else state
+        self._P = np.zeros(1)
+        self._on = np.ones(1, dtype=bool)
+        self._dt = np.full(1, float(dt_s))
+        self._out = np.empty((7, 1))
 
     @property
     def W_C_J(self) -> float:
         """Capacitor energy now [J]."""
-        return self._k.W_d + (self.state.S_J - self.state.m_J)
+        return float(self._B[kernels.B_WD]) + (self.state.S_J - self.state.m_J)
 
     def step(self, P_inv: float, enabled: bool = True) -> DcBusSample:
         """Advance one Δt with inverter power ``P_inv`` [W]; ``enabled``: drives on."""
-        S0, m0, gD0 = self.state
-        P = float(P_inv) if enabled else 0.0
-        S, m, gD, P_D = _advance(self._k, S0, m0, gD0, P, bool(enabled))
-        self.state = DcBusState(S, m, gD)
-        U_dc, U_C, W_C, P_dc, P_C, I_dc = _outputs(self._k, S, m, m0, S0 - m0)
+        self._P[0] = P_inv
+        self._on[0] = bool(enabled)
+        S, m, gD = kernels.run_bus(self._P, self._on, self._dt, self._B, *self.state, self._out)
+        self.state = DcBusState(float(S), float(m), int(gD))
+        U_dc, U_C, W_C, P_dc, P_C, P_D, I_dc, g = bus_outputs(self._B, self._out)
         return DcBusSample(
-            float(U_dc), float(U_C), float(W_C), float(P_dc), float(P_C), P_D, float(I_dc), gD
+            float(U_dc[0]),
+            float(U_C[0]),
+            float(W_C[0]),
+            float(P_dc[0]),
+            float(P_C[0]),
+            float(P_D[0]),
+            float(I_dc[0]),
+            int(g[0]),
         )
 
 
