@@ -11,7 +11,9 @@ plain dict so that the physics layer does not import pydantic.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
+from typing import NamedTuple
 
 from energy_sim.exceptions import ParameterError
 
@@ -55,6 +57,66 @@ def check_vector(name: str, value: Iterable[float], size: int | None, unit: str 
         what = f"{size} finite numbers" if size is not None else "finite numbers"
         raise ParameterError(f"{name} = {value!r}: must be {what} [{unit}]")
     return out
+
+
+class Limit(NamedTuple):
+    """The documented range of a numeric parameter field (docs/limits.md)."""
+
+    low: float
+    high: float
+    unit: str = ""
+    low_open: bool = False  #: low itself is excluded (e.g. > 0)
+
+    def rule(self) -> str:
+        lo, hi = number(self.low), number(self.high)
+        if math.isinf(self.high):
+            return (
+                f"must be > {lo} (.inf allowed)"
+                if self.low_open
+                else f"must be >= {lo} (.inf allowed)"
+            )
+        if self.low_open:
+            return f"must be > {lo} and <= {hi}"
+        return f"must be in [{lo}, {hi}]"
+
+    def ok(self, v: float) -> bool:
+        above = v > self.low if self.low_open else v >= self.low
+        return above and v <= self.high
+
+
+def number(x: float) -> str:
+    """A bound as people write it: 0.001, 1e-6, 1e7, 86400."""
+    text = f"{x:g}"
+    return text.replace("e+0", "e").replace("e-0", "e-").replace("e+", "e")
+
+
+def positive(high: float, unit: str = "") -> Limit:
+    """A range (0, high]."""
+    return Limit(0.0, high, unit, low_open=True)
+
+
+def check_limits(obj: object) -> None:
+    """Check every field named in ``type(obj).LIMITS`` ({field: Limit}) against its range.
+
+    Scalars and every element of a tuple field; a value must be a number (not a
+    boolean), and finite unless the range reaches infinity. Raises ParameterError.
+    """
+    for name, lim in type(obj).LIMITS.items():  # type: ignore[attr-defined]
+        value = getattr(obj, name)
+        items = value if isinstance(value, tuple | list) else (value,)
+        for x in items:
+            if isinstance(x, bool) or not isinstance(x, numbers.Real):
+                raise ParameterError(f"{name} = {_quote(value)}: must be a number")
+            x = float(x)
+            bad = math.isnan(x) or (math.isinf(x) and not (math.isinf(lim.high) and x > 0))
+            if bad or not lim.ok(x):
+                suffix = f" {lim.unit}" if lim.unit else ""
+                raise ParameterError(f"{name} = {_quote(value)}{suffix}: {lim.rule()}")
+
+
+def _quote(value: object) -> str:
+    text = repr(list(value) if isinstance(value, tuple) else value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _check(name: str, value: float, unit: str, ok, rule: str) -> float:

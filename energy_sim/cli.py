@@ -16,16 +16,20 @@ from pathlib import Path
 from energy_sim.exceptions import EnergySimError
 from energy_sim.report.output import atomic_output_dir, check_output_dir, write_json
 from energy_sim.scenario import Scenario, build_axis, build_cell, build_robot, load_scenario
+from energy_sim.scenario.build import DEFAULT_MAX_SAMPLES
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shells' convention
 
 
-def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+def run_cartesian_axis(
+    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+) -> str:
     """Carabin Test T / Test t1 for each profile; returns the printed report."""
     from energy_sim.report.axis import format_table, results_dict, write_figures
 
-    setup = build_axis(scenario)
+    setup = build_axis(scenario, max_samples=max_samples)
     progress = None if quiet else (lambda msg: print(f"  solving {msg} ...", file=sys.stderr))
     study = setup.run(progress)
     report = format_table(study, scenario.spec.reference)
@@ -36,11 +40,13 @@ def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -
     return report
 
 
-def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+def run_robot_program(
+    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+) -> str:
     """One robot's program through MuJoCo and the drive chain; traces to CSV."""
     from energy_sim.report.robot import format_report, results_dict, write_figure, write_outputs
 
-    setup = build_robot(scenario)
+    setup = build_robot(scenario, max_samples=max_samples)
     run = setup.run()
     peak = setup.robot.motor_peak_torque_Nm()
     report = format_report(run, peak)
@@ -52,7 +58,9 @@ def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) ->
     return report
 
 
-def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+def run_welding_cell(
+    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+) -> str:
     """Meike Sec. IV: β_opt per robot and T_b, strategies O1-O6, Tables II-III, figures."""
     import numpy as np
     from tqdm import tqdm
@@ -81,7 +89,7 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
         bar.set_postfix_str(msg)
         bar.update()
 
-    setup = build_cell(scenario, progress)
+    setup = build_cell(scenario, progress, max_samples=max_samples)
     bar.update()
     cell = setup.cell
     study = setup.run(progress)
@@ -108,11 +116,26 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
 
 
 #: The job run for each scenario kind.
-JOBS: dict[str, Callable[[Scenario, Path, bool], str]] = {
+JOBS: dict[str, Callable[[Scenario, Path, bool, int | None], str]] = {
     "cartesian_axis": run_cartesian_axis,
     "robot_program": run_robot_program,
     "welding_cell": run_welding_cell,
 }
+
+
+def _max_samples(text: str) -> int | None:
+    """``--max-samples``: a positive integer, or 0 / 'none' for no bound."""
+    if text.strip().lower() in ("0", "none"):
+        return None
+    try:
+        value = int(text.replace("_", ""))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: must be a whole number (0: no bound)"
+        ) from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value}: must be >= 0 (0: no bound)")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -128,23 +151,69 @@ def build_parser() -> argparse.ArgumentParser:
         help="output folder (default: runs/<scenario-name>/ in the current folder)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
+    parser.add_argument(
+        "--max-samples",
+        type=_max_samples,
+        default=DEFAULT_MAX_SAMPLES,
+        metavar="N",
+        help=f"refuse runs needing more than N samples per trace (default {DEFAULT_MAX_SAMPLES:,};"
+        " 0: no bound; see docs/reliability.md)",
+    )
     return parser
 
 
+#: Longest error message printed [characters] (one line).
+MAX_MESSAGE = 1000
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` as one bounded line."""
+    text = " ".join(str(exc).split())
+    return text if len(text) <= MAX_MESSAGE else text[: MAX_MESSAGE - 3] + "..."
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the process exit status (0 ok, 2 bad input)."""
+    """Entry point; returns the process exit status (0 ok, 2 bad input, 130 interrupted)."""
     args = build_parser().parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)
         out_dir = args.out if args.out is not None else Path("runs") / scenario.name
         out_dir = check_output_dir(out_dir)  # before any work: refuse foreign folders
-        report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet)
+        report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet, args.max_samples)
     except EnergySimError as exc:
-        print(f"energy-sim: error: {exc}", file=sys.stderr)
+        _stderr(f"energy-sim: error: {one_line(exc)}")
         return EXIT_BAD_INPUT
-    print(report)
-    print(f"\nwrote {out_dir}/")
+    except KeyboardInterrupt:
+        _stderr("energy-sim: interrupted; no output written (an earlier result is unchanged)")
+        return EXIT_INTERRUPTED
+    try:
+        print(report)
+        print(f"\nwrote {out_dir}/")
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. piped into head: the outputs are written
+        _silence_stdout()
+    except KeyboardInterrupt:
+        _stderr(f"energy-sim: interrupted; the outputs are complete in {out_dir}/")
+        return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def _stderr(line: str) -> None:
+    try:
+        print(line, file=sys.stderr)
+    except (BrokenPipeError, OSError):
+        pass
+
+
+def _silence_stdout() -> None:
+    """After a broken pipe, point stdout at /dev/null so Python's exit flush stays quiet."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def console_main() -> None:

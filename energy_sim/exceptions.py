@@ -42,3 +42,11 @@ class OutputError(EnergySimError):
 
 class DriveError(EnergySimError):
     """The electrical drive chain was fed inconsistent inputs (shapes, steps)."""
+
+
+class ResourceError(EnergySimError):
+    """A scenario needs more samples (memory, time) than the documented limit.
+
+    The limit is a parameter of the builders (``max_samples``) and the
+    command line's ``--max-samples``; see docs/reliability.md.
+    """

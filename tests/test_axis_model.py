@@ -132,11 +132,17 @@ def test_model_file_tree_matches_menagerie_layout(axis_scene):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"winding_resistance_ohm": -3.65}, "winding_resistance_ohm = -3.65 ohm: must be > 0"),
-        ({"torque_constant_Nm_per_A": 0.0}, "torque_constant_Nm_per_A = 0.0 N m/A: must be > 0"),
-        ({"coulomb_friction_N": -1.0}, "coulomb_friction_N = -1.0: must be >= 0"),
+        (
+            {"winding_resistance_ohm": -3.65},
+            "winding_resistance_ohm = -3.65 ohm: must be in [1e-6, 10000]",
+        ),
+        (
+            {"torque_constant_Nm_per_A": 0.0},
+            "torque_constant_Nm_per_A = 0.0 N m/A: must be in [0.0001, 1000]",
+        ),
+        ({"coulomb_friction_N": -1.0}, "coulomb_friction_N = -1.0 N: must be in [0, 1e7]"),
         ({"incline_deg": 120.0}, "incline_deg = 120.0 deg: must be in [-90, 90]"),
-        ({"load_mass_kg": float("nan")}, "load_mass_kg = nan kg: must be > 0"),
+        ({"load_mass_kg": float("nan")}, "load_mass_kg = nan kg: must be in [0.001, 100000]"),
     ],
 )
 def test_bad_axis_parameters(kwargs, message):

@@ -207,7 +207,10 @@ def test_distance_query_sees_robots_that_are_too_close():
         ({"name": "r/1"}, r"^name = 'r/1': must start with a letter"),
         ({"name": "r1", "pos_m": (0, 0)}, r"^pos_m = \(0, 0\): must be 3 finite numbers"),
         ({"name": "r1", "a1_sector_deg": (-200, 0)}, r"^a1_sector_deg = \(-200, 0\) deg"),
-        ({"name": "r1", "yaw_deg": float("inf")}, r"^yaw_deg = inf deg: must be finite"),
+        (
+            {"name": "r1", "yaw_deg": float("inf")},
+            r"^yaw_deg = inf deg: must be in \[-3600, 3600\]",
+        ),
     ],
 )
 def test_placement_rejects_bad_values_naming_the_field(kwargs, message):

@@ -182,7 +182,9 @@ def test_invalid_timing(make, field):
 
 @pytest.mark.parametrize("beta", [0.0, -0.5, 1.5, math.nan, [0.5, 0.0], "fast"])
 def test_invalid_beta(beta):
-    with pytest.raises(ParameterError, match=r"^beta = .*override ratio must be in \(0, 1\]"):
+    with pytest.raises(
+        ParameterError, match=r"^beta = .*override ratio must be in \[0.001, 1\] \(in \(0, 1\]\)"
+    ):
         HAND.brake_durations(1, beta, 5.0)
     with pytest.raises(ParameterError, match="override ratio"):
         HAND.robots[1].t_s_s(beta)

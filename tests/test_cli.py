@@ -78,7 +78,7 @@ def test_bad_input_exits_2_without_traceback_or_output(repo_root, tmp_path):
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr
-    assert "axis.winding_resistance_ohm = -1.0 ohm: must be > 0" in lines[0]
+    assert "axis.winding_resistance_ohm = -1.0 ohm: must be in [1e-6, 10000]" in lines[0]
     assert not out.exists() and list(tmp_path.iterdir()) == [bad]
 
 
@@ -119,9 +119,15 @@ def test_out_dot_and_rerun_into_the_same_folder(repo_root, tmp_path, monkeypatch
     scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
     assert main([scenario, "--out", ".", "--quiet"]) == 0  # an empty folder may be used
     assert (empty / "results.json").is_file() and (empty / ".energy_sim_run").is_file()
-    (empty / "results.json").write_text("stale")
+    before = (empty / "results.json").read_text()
+    (empty / "report.txt").unlink()  # a missing output is fine
     assert main([scenario, "--out", ".", "--quiet"]) == 0  # an earlier run is replaced
-    assert (empty / "results.json").read_text() != "stale"
+    assert (empty / "results.json").read_text() == before and (empty / "report.txt").is_file()
+    (empty / "results.json").write_text("my notes")  # an output the user rewrote is theirs
+    assert main([scenario, "--out", ".", "--quiet"]) == 2
+    assert (empty / "results.json").read_text() == "my notes"
+    (empty / "results.json").unlink()
+    assert main([scenario, "--out", ".", "--quiet"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"], "no temporary folders left"
     assert not [p for p in empty.iterdir() if p.name.startswith(".energy_sim_tmp")]
 

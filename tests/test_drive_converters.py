@@ -41,8 +41,12 @@ def test_rectifier_defaults_derived_from_cabinet_rating() -> None:
     [
         (InverterParams, {"P_loss_N_W": 10.0, "I_N_A": 5.0, "k_igbt": 1.5}, "k_igbt = 1.5: must"),
         (InverterParams, {"P_loss_N_W": 10.0, "I_N_A": 0.0}, "I_N_A = 0.0 A: must be > 0"),
-        (InverterParams, {"P_loss_N_W": -1.0, "I_N_A": 5.0}, "P_loss_N_W = -1.0 W: must be >= 0"),
-        (RectifierParams, {"k_rec": -0.1}, "k_rec = -0.1: must be >= 0"),
+        (
+            InverterParams,
+            {"P_loss_N_W": -1.0, "I_N_A": 5.0},
+            "P_loss_N_W = -1.0 W: must be in [0, 1e6]",
+        ),
+        (RectifierParams, {"k_rec": -0.1}, "k_rec = -0.1: must be in [0, 1]"),
     ],
 )
 def test_bad_parameters_rejected(cls: type, kwargs: dict[str, float], start: str) -> None:

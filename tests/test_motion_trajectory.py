@@ -73,7 +73,9 @@ def test_override_is_exact_time_scaling():
 
 @pytest.mark.parametrize("beta", [0.0, -0.5, 1.0001, float("nan"), "fast"])
 def test_override_outside_0_1_is_rejected(beta):
-    with pytest.raises(ParameterError, match=r"override ratio must be in \(0, 1\]"):
+    with pytest.raises(
+        ParameterError, match=r"override ratio must be in \[0.001, 1\] \(in \(0, 1\]\)"
+    ):
         plan_ptp(np.zeros(6), np.ones(6), LIMITS, beta, name="m1")
     with pytest.raises(ParameterError, match="beta"):
         check_override(beta, "beta")

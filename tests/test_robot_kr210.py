@@ -105,7 +105,7 @@ def test_springlength_gives_meike_9_as_a_linear_spring():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"mass_kg": -3.0}, r"^mass_kg = -3.0 kg: must be > 0"),
+        ({"mass_kg": -3.0}, r"^mass_kg = -3.0 kg: must be in \[0.001, 2000\]"),
         ({"com_m": (0.0, 0.1)}, r"^com_m = \(0.0, 0.1\): must be 3 finite numbers"),
         ({"inertia_kg_m2": (1.0, 1.0)}, r"^inertia_kg_m2 = \(1.0, 1.0\): must be 3 \(diagonal\)"),
         ({"inertia_kg_m2": (1.0, 1.0, 3.0)}, r"^inertia_kg_m2 = .*triangle inequality"),
@@ -123,8 +123,8 @@ def test_payload_rejects_bad_values_naming_the_field(kwargs, message):
         ({"d_m": 0.0}, r"^d_m = 0.0 m: must be > 0"),
         ({"r_m": 0.9}, r"^r_m = 0.9 m: must be < d_m"),
         ({"k_sp_N_per_m": -1.0}, r"^k_sp_N_per_m = -1.0 N/m: must be > 0"),
-        ({"f0_N": -5.0}, r"^f0_N = -5.0 N: must be >= 0"),
-        ({"q2_bal0_rad": math.nan}, r"^q2_bal0_rad = nan rad: must be finite"),
+        ({"f0_N": -5.0}, r"^f0_N = -5.0 N: must be in \[0, 1e7\]"),
+        ({"q2_bal0_rad": math.nan}, r"^q2_bal0_rad = nan rad: must be in \[-6.28319, 6.28319\]"),
         # l0 − f0/k = −1 exactly is MuJoCo's "length at qpos0" sentinel
         ({"d_m": 0.8, "r_m": 0.3, "k_sp_N_per_m": 1000.0, "f0_N": 1500.0}, r"^f0_N = .*-1"),
     ],

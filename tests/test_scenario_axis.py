@@ -46,7 +46,11 @@ def _set(data, dotted, value):
 _DELETE = object()
 
 BAD = [
-    ("axis.winding_resistance_ohm", -3.65, "axis.winding_resistance_ohm = -3.65 ohm: must be > 0"),
+    (
+        "axis.winding_resistance_ohm",
+        -3.65,
+        "axis.winding_resistance_ohm = -3.65 ohm: must be in [1e-6, 10000]",
+    ),
     ("axis.gear_ratoi", 6, "axis.gear_ratoi: unknown key; allowed keys: motor_inertia_kg_m2,"),
     ("bogus", 1, "bogus: unknown key; allowed keys: kind, name,"),
     ("dt_s", "1 ms", "dt_s = '1 ms': input should be a valid number"),
@@ -55,7 +59,7 @@ BAD = [
     ("path_length_m", 0, "path_length_m = 0.0: must be > 0"),
     ("axis.incline_deg", 95, "axis.incline_deg = 95.0 deg: must be in [-90, 90]"),
     ("axis.torque_constant_Nm_per_A", "1.15 Nm/A", "axis.torque_constant_Nm_per_A = '1.15 Nm/A'"),
-    ("test_t1.T_s", -1.0, "test_t1.T_s = -1.0 s: must be > 0"),
+    ("test_t1.T_s", -1.0, "test_t1.T_s = -1.0 s: must be in [0.001, 10000]"),
     ("test_T.T_range_s", [0.7], "test_T.T_range_s: too few values (item 1 is missing)"),
     ("test_T.T_range_s", [2.0, 0.7], "test_T.T_range_s = [2.0, 0.7]: must satisfy 0 < low < high"),
     ("test_t1.t1_over_T_range", [0.2, 0.8], "test_t1.t1_over_T_range = [0.2, 0.8]"),

@@ -12,13 +12,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
 
 from energy_sim.axis.profiles import ProfileSamples
-from energy_sim.checks import SCHEMA_CONFIG, check_positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits
 from energy_sim.exceptions import ModelError, ParameterError
 
 JOINT_NAME = "X"
@@ -35,6 +35,22 @@ class AxisParams:
     """
 
     __pydantic_config__ = SCHEMA_CONFIG
+    #: (docs/limits.md): generous bounds of belt- and screw-driven axes
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "motor_inertia_kg_m2": Limit(1e-9, 10.0, "kg m^2"),
+        "load_mass_kg": Limit(1e-3, 1e5, "kg"),
+        "travel_per_rev_m": Limit(1e-5, 100.0, "m"),
+        "gear_ratio": Limit(1e-3, 1e5),
+        "viscous_friction_N_s_per_m": Limit(0.0, 1e6, "N s/m"),
+        "coulomb_friction_N": Limit(0.0, 1e7, "N"),
+        "torque_constant_Nm_per_A": Limit(1e-4, 1e3, "N m/A"),
+        "back_emf_V_s_per_rad": Limit(1e-4, 1e3, "V s/rad"),
+        "winding_resistance_ohm": Limit(1e-6, 1e4, "ohm"),
+        "max_motor_speed_rpm": Limit(1.0, 1e6, "rpm"),
+        "max_motor_torque_Nm": Limit(1e-4, 1e5, "N m"),
+        "incline_deg": Limit(-90.0, 90.0, "deg"),
+        "gravity_m_s2": Limit(0.0, 100.0, "m/s^2"),
+    }
 
     motor_inertia_kg_m2: float = 1.17e-2  # j_m, Carabin Table 1
     load_mass_kg: float = 95.0  # m, Carabin Table 1
@@ -51,24 +67,7 @@ class AxisParams:
     gravity_m_s2: float = 9.81  # standard gravity, rounded as in MuJoCo's default
 
     def __post_init__(self) -> None:
-        for name, unit in (
-            ("motor_inertia_kg_m2", "kg m^2"),
-            ("load_mass_kg", "kg"),
-            ("travel_per_rev_m", "m"),
-            ("gear_ratio", ""),
-            ("torque_constant_Nm_per_A", "N m/A"),
-            ("back_emf_V_s_per_rad", "V s/rad"),
-            ("winding_resistance_ohm", "ohm"),
-            ("max_motor_speed_rpm", "rpm"),
-            ("max_motor_torque_Nm", "N m"),
-        ):
-            check_positive(name, getattr(self, name), unit)
-        for name in ("viscous_friction_N_s_per_m", "coulomb_friction_N", "gravity_m_s2"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ParameterError(f"{name} = {value!r}: must be >= 0")
-        if not (math.isfinite(self.incline_deg) and -90.0 <= self.incline_deg <= 90.0):
-            raise ParameterError(f"incline_deg = {self.incline_deg!r} deg: must be in [-90, 90]")
+        check_limits(self)
 
     @property
     def K_r(self) -> float:
@@ -91,15 +90,18 @@ class AxisMotionLimits:
     """Kinematic limits of the carriage for Ruckig moves [m/s, m/s², m/s³]."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "v_max_m_s": Limit(1e-6, 100.0, "m/s"),
+        "a_max_m_s2": Limit(1e-6, 1e5, "m/s^2"),
+        "j_max_m_s3": Limit(1e-6, 1e8, "m/s^3"),
+    }
 
     v_max_m_s: float
     a_max_m_s2: float
     j_max_m_s3: float
 
     def __post_init__(self) -> None:
-        check_positive("v_max_m_s", self.v_max_m_s, "m/s")
-        check_positive("a_max_m_s2", self.a_max_m_s2, "m/s^2")
-        check_positive("j_max_m_s3", self.j_max_m_s3, "m/s^3")
+        check_limits(self)
 
     @classmethod
     def from_drive(cls, p: AxisParams, jerk_time_s: float = 0.05) -> AxisMotionLimits:

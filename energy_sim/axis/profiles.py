@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, NamedTuple
+from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG
-from energy_sim.exceptions import TrajectoryError
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, positive
+from energy_sim.exceptions import ParameterError, TrajectoryError
 
 ProfileKind = Literal["trapezoidal", "cycloidal"]
 PROFILE_KINDS: tuple[str, ...] = ("trapezoidal", "cycloidal")
@@ -35,6 +35,12 @@ class PtpProfile:
     """
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "L_m": positive(100.0, "m"),
+        "T_s": positive(1e4, "s"),
+        "t1_s": positive(1e4, "s"),
+        "t3_s": positive(1e4, "s"),
+    }
 
     kind: ProfileKind
     L_m: float
@@ -47,10 +53,10 @@ class PtpProfile:
             raise TrajectoryError(
                 f"kind = {self.kind!r}: unknown profile; allowed: {', '.join(PROFILE_KINDS)}"
             )
-        for name in ("L_m", "T_s", "t1_s", "t3_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise TrajectoryError(f"{name} = {value!r}: must be a number > 0")
+        try:
+            check_limits(self)
+        except ParameterError as exc:
+            raise TrajectoryError(str(exc)) from None
         if self.t1_s + self.t3_s > self.T_s * (1 + 1e-12):
             raise TrajectoryError(
                 f"t1_s + t3_s = {self.t1_s + self.t3_s!r} s exceeds T_s = {self.T_s!r} s: "

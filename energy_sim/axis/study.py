@@ -13,16 +13,21 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from energy_sim.axis.closed_form import round_trip_energy
 from energy_sim.axis.model import AxisMotionLimits, CartesianAxis
 from energy_sim.axis.profiles import PtpProfile, RuckigProfile
-from energy_sim.checks import SCHEMA_CONFIG
-from energy_sim.exceptions import ParameterError
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, positive
+from energy_sim.exceptions import ParameterError, ResourceError
 from energy_sim.optimize import grid_minimum
+
+
+def _check_int(name: str, value: object) -> None:
+    if not isinstance(value, int):
+        raise ParameterError(f"{name} = {value!r}: must be a whole number")
 
 
 def _check_range(name: str, lo_hi: tuple[float, float], upper: float | None = None) -> None:
@@ -38,6 +43,12 @@ class TestTConfig:
 
     __pydantic_config__ = SCHEMA_CONFIG
     __test__ = False  # not a pytest class
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "T_range_s": Limit(1e-3, 1e4, "s", low_open=False),
+        "t1_over_T": positive(0.5),
+        "compare_T_s": Limit(1e-3, 1e4, "s"),
+        "points": Limit(3, 2000),
+    }
 
     T_range_s: tuple[float, float] = (0.7, 2.0)  # Carabin Figs. 3a/4a
     t1_over_T: float = 1.0 / 3.0  # Carabin Sec. 4.1: t1 = t3 = T/3
@@ -45,13 +56,9 @@ class TestTConfig:
     points: int = 27  # curve samples (Carabin plots 0.7..2.0 s in 0.05 s steps)
 
     def __post_init__(self) -> None:
+        check_limits(self)
         _check_range("T_range_s", self.T_range_s)
-        if not 0 < self.t1_over_T <= 0.5:
-            raise ParameterError(f"t1_over_T = {self.t1_over_T!r}: must be in (0, 0.5]")
-        if not self.compare_T_s > 0:
-            raise ParameterError(f"compare_T_s = {self.compare_T_s!r} s: must be > 0")
-        if not 3 <= self.points <= 2000:
-            raise ParameterError(f"points = {self.points!r}: must be in [3, 2000]")
+        _check_int("points", self.points)
 
 
 @dataclass(frozen=True)
@@ -60,6 +67,12 @@ class TestT1Config:
 
     __pydantic_config__ = SCHEMA_CONFIG
     __test__ = False
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "T_s": Limit(1e-3, 1e4, "s"),
+        "t1_over_T_range": positive(0.5),
+        "compare_t1_over_T": positive(0.5),
+        "points": Limit(3, 2000),
+    }
 
     T_s: float = 1.0  # Carabin Sec. 4.1
     t1_over_T_range: tuple[float, float] = (0.25, 0.50)  # Carabin Figs. 3b/4b
@@ -67,15 +80,9 @@ class TestT1Config:
     points: int = 26
 
     def __post_init__(self) -> None:
-        if not self.T_s > 0:
-            raise ParameterError(f"T_s = {self.T_s!r} s: must be > 0")
+        check_limits(self)
         _check_range("t1_over_T_range", self.t1_over_T_range, upper=0.5)
-        if not 0 < self.compare_t1_over_T <= 0.5:
-            raise ParameterError(
-                f"compare_t1_over_T = {self.compare_t1_over_T!r}: must be in (0, 0.5]"
-            )
-        if not 3 <= self.points <= 2000:
-            raise ParameterError(f"points = {self.points!r}: must be in [3, 2000]")
+        _check_int("points", self.points)
 
 
 class Optimum(NamedTuple):
@@ -276,9 +283,35 @@ class AxisSetup:
     test_t1: TestT1Config = TestT1Config()
     regenerative: bool = True
     ruckig_limits: AxisMotionLimits | None = None
+    max_samples: int | None = 2_000_000  #: resource bound (docs/reliability.md); None: none
+
+    def sample_estimate(self) -> tuple[int, int]:
+        """(samples of the longest move, samples of the whole study), estimated before running.
+
+        Each curve point and each step of the Brent refinement (at most ~40)
+        simulates a round trip (two moves) per profile kind.
+        """
+        per_T = math.ceil(max(self.test_T.T_range_s[1], self.test_T.compare_T_s) / self.dt_s) + 4
+        per_t1 = math.ceil(self.test_t1.T_s / self.dt_s) + 4
+        total = 0
+        for kind in self.kinds:
+            total += 2 * per_T * (self.test_T.points + 1 + 40)
+            if kind != "ruckig":
+                total += 2 * per_t1 * (self.test_t1.points + 1 + 40)
+        return max(per_T, per_t1), total
 
     def run(self, progress: Callable[[str], None] | None = None) -> AxisStudy:
-        """:func:`run_axis_study` with this setup."""
+        """:func:`run_axis_study` with this setup (refused above the resource bound)."""
+        if self.max_samples is not None:
+            per_move, total = self.sample_estimate()
+            if per_move > self.max_samples // 10 or total > 10 * self.max_samples:
+                raise ResourceError(
+                    f"dt_s = {self.dt_s!r} s: the study simulates moves of up to {per_move:,} "
+                    f"samples, {total:,} in all; the limits are {self.max_samples // 10:,} per "
+                    f"move and {10 * self.max_samples:,} in all (max_samples = "
+                    f"{self.max_samples:,}); use a coarser dt_s, fewer points, or raise the "
+                    "limit (--max-samples)"
+                )
         return run_axis_study(
             self.axis,
             self.kinds,

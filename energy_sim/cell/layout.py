@@ -21,12 +21,12 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import combinations
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits
 from energy_sim.exceptions import ModelError, ParameterError
 from energy_sim.paths import mjcf_path
 from energy_sim.robot.kr210 import (
@@ -76,6 +76,11 @@ class RobotPlacement:
 
     __pydantic_config__ = SCHEMA_CONFIG
 
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "pos_m": Limit(-1e3, 1e3, "m"),
+        "yaw_deg": Limit(-3600.0, 3600.0, "deg"),
+    }
+
     name: str
     pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     yaw_deg: float = 0.0
@@ -89,6 +94,7 @@ class RobotPlacement:
                 f"name = {self.name!r}: must start with a letter and contain only letters, "
                 "digits and '_' (it becomes the prefix '<name>/')"
             )
+        check_limits(self)
         try:
             pos = tuple(float(v) for v in self.pos_m)
         except (TypeError, ValueError):

@@ -55,6 +55,7 @@ from energy_sim.motion.trajectory import check_override
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.model import RobotModel
 from energy_sim.robot.params import RobotParams
+from energy_sim.robot.run import MAX_SAMPLES, check_samples
 
 #: DC-bus state of an idle robot: capacitor charged to U_dc,d, chopper off.
 IDLE_BUS = DcBusState(S_J=0.0, m_J=0.0, gamma_D=0)
@@ -160,6 +161,8 @@ class CellRobot:
         program: ProgramSpec,
         dt_s: float = 1e-3,
         standstill_dt_s: float | None = 0.05,
+        *,
+        max_samples: int | None = MAX_SAMPLES,
     ) -> None:
         self.name = name
         self.robot = RobotModel(params)
@@ -167,6 +170,7 @@ class CellRobot:
         self.dt_s = dt_s
         self.standstill_dt_s = standstill_dt_s
         self.plan = self.robot.plan(program, home_override=1.0)
+        check_samples(self.plan, dt_s, None, standstill_dt_s, max_samples)
         s = self.plan.sample(dt_s, standstill_dt_s=standstill_dt_s)
         self.motion = s
         self.split = self.robot.dynamics.split(s.q, s.qd, s.qdd)

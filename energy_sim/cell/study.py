@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -26,7 +27,7 @@ from energy_sim.cell.timing import (
     brake_wear,
     find_beta_opt,
 )
-from energy_sim.checks import SCHEMA_CONFIG, check_positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, positive
 from energy_sim.exceptions import ParameterError
 
 #: The β_opt search refines this many of the coarse grid's lowest local minima,
@@ -90,6 +91,13 @@ class StudySettings:
     """Settings of the O1-O6 study of a cell (the ``welding_cell`` scenario keys)."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "grid_step": Limit(1e-3, 0.1),
+        "production_h_per_year": positive(8784.0, "h"),
+        "warranty_cycles": positive(1e12),
+        "lifetime_years": positive(200.0, "years"),
+        "workers": Limit(1, 64),
+    }
 
     grid_step: float = 0.02  #: coarse β grid of the β_opt search
     production_h_per_year: float = 5000.0  #: estimate: two shifts, 250 days
@@ -98,12 +106,8 @@ class StudySettings:
     workers: int = 1  #: processes for the β searches (fork)
 
     def __post_init__(self) -> None:
-        check_positive("grid_step", self.grid_step)
-        if self.grid_step > 0.1:
-            raise ParameterError(f"grid_step = {self.grid_step!r}: must be <= 0.1")
-        if isinstance(self.workers, bool) or not isinstance(self.workers, int):
-            raise ParameterError(f"workers = {self.workers!r}: must be an integer in [1, 64]")
-        if not 1 <= self.workers <= 64:
+        check_limits(self)
+        if not isinstance(self.workers, int):
             raise ParameterError(f"workers = {self.workers!r}: must be an integer in [1, 64]")
         brake_wear(
             0,

@@ -20,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.checks import SCHEMA_CONFIG, check_non_negative, check_positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_non_negative, positive
 from energy_sim.exceptions import ParameterError
 
 
@@ -41,15 +41,18 @@ class InverterParams:
     """
 
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "P_loss_N_W": Limit(0.0, 1e6, "W"),
+        "I_N_A": positive(1e5, "A"),
+        "k_igbt": Limit(0.0, 1.0),
+    }
 
     P_loss_N_W: float
     I_N_A: float
     k_igbt: float = 0.8  # GUESS: no source; 80 % current-squared, 20 % fan
 
     def __post_init__(self) -> None:
-        check_non_negative("P_loss_N_W", self.P_loss_N_W, "W")
-        check_positive("I_N_A", self.I_N_A, "A")
-        _check_share("k_igbt", self.k_igbt)
+        check_limits(self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,15 +70,18 @@ class RectifierParams:
     """
 
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "P_loss_N_W": Limit(0.0, 1e6, "W"),
+        "I_N_A": positive(1e5, "A"),
+        "k_rec": Limit(0.0, 1.0),
+    }
 
     P_loss_N_W: float = 275.6  # DER: (1/0.98 − 1)·540.2 V·25 A, see above
     I_N_A: float = 25.0  # DER: 13.5 kVA / 540 V (§5 SEC)
     k_rec: float = 0.8  # GUESS: same split as the inverters
 
     def __post_init__(self) -> None:
-        check_non_negative("P_loss_N_W", self.P_loss_N_W, "W")
-        check_positive("I_N_A", self.I_N_A, "A")
-        _check_share("k_rec", self.k_rec)
+        check_limits(self)
 
 
 def load_losses(

@@ -34,7 +34,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.checks import SCHEMA_CONFIG, check_fraction, check_positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_positive, positive
 from energy_sim.drive import kernels
 from energy_sim.exceptions import DriveError, ParameterError
 
@@ -54,6 +54,15 @@ class DcBusParams:
     """
 
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "U_ph_V": Limit(1.0, 1e5, "V"),
+        "f_Hz": Limit(1.0, 1e4, "Hz"),
+        "C_dc_F": Limit(1e-7, 10.0, "F"),
+        "U_on_V": Limit(1.0, 1e5, "V"),
+        "U_off_V": Limit(1.0, 1e5, "V"),
+        "R_D_ohm": Limit(1e-3, 1e6, "ohm"),
+        "d_chopper": positive(1.0),
+    }
 
     U_ph_V: float = 400.0  # docs/kr210_parameters.md §5/§8: KR C2 3×400 V (SEC)
     f_Hz: float = 50.0  # §8: 50 Hz (SEC)
@@ -64,13 +73,7 @@ class DcBusParams:
     d_chopper: float = 1.0  # GUESS: the switch conducts fully; the hysteresis modulates
 
     def __post_init__(self) -> None:
-        check_positive("U_ph_V", self.U_ph_V, "V")
-        check_positive("f_Hz", self.f_Hz, "Hz")
-        check_positive("C_dc_F", self.C_dc_F, "F")
-        check_positive("U_on_V", self.U_on_V, "V")
-        check_positive("U_off_V", self.U_off_V, "V")
-        check_positive("R_D_ohm", self.R_D_ohm, "ohm")
-        check_fraction("d_chopper", self.d_chopper)
+        check_limits(self)
         if self.U_off_V >= self.U_on_V:
             raise ParameterError(
                 f"U_off_V = {self.U_off_V!r} V: must be < U_on_V = {self.U_on_V!r} V "

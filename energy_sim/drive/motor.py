@@ -22,7 +22,12 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.checks import SCHEMA_CONFIG, check_fraction, check_non_negative, check_positive
+from energy_sim.checks import (
+    SCHEMA_CONFIG,
+    Limit,
+    check_limits,
+    positive,
+)
 from energy_sim.exceptions import ParameterError
 
 _RPM = 2.0 * math.pi / 60.0
@@ -49,6 +54,21 @@ class MotorParams:
     """
 
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
+    #: documented ranges (docs/limits.md): generous bounds of real servo motors
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "tau_N_Nm": positive(1e4, "N m"),
+        "n_N_rpm": positive(1e5, "rpm"),
+        "I_N_A": positive(1e4, "A"),
+        "eta_N": positive(1.0),
+        "R_s0_ohm": Limit(1e-6, 1e3, "ohm"),
+        "pole_pairs": Limit(1, 100),
+        "P_brake_W": Limit(0.0, 1e4, "W"),
+        "theta_C": Limit(-50.0, 250.0, "degC"),
+        "theta_N_C": Limit(-50.0, 250.0, "degC"),
+        "theta_0_C": Limit(-50.0, 100.0, "degC"),
+        "alpha_Cu_per_K": Limit(0.0, 0.1, "1/K"),
+        "k_eta_add": Limit(0.0, 0.5),
+    }
 
     tau_N_Nm: float
     n_N_rpm: float
@@ -64,22 +84,9 @@ class MotorParams:
     k_eta_add: float = 0.005  # Meike (15), IEC 60034-30
 
     def __post_init__(self) -> None:
-        check_positive("tau_N_Nm", self.tau_N_Nm, "N m")
-        check_positive("n_N_rpm", self.n_N_rpm, "rpm")
-        check_positive("I_N_A", self.I_N_A, "A")
-        check_fraction("eta_N", self.eta_N)
-        check_positive("R_s0_ohm", self.R_s0_ohm, "ohm")
-        if isinstance(self.pole_pairs, bool) or not isinstance(self.pole_pairs, int):
+        check_limits(self)
+        if not isinstance(self.pole_pairs, int):
             raise ParameterError(f"pole_pairs = {self.pole_pairs!r}: must be an integer >= 1")
-        if self.pole_pairs < 1:
-            raise ParameterError(f"pole_pairs = {self.pole_pairs!r}: must be an integer >= 1")
-        check_non_negative("P_brake_W", self.P_brake_W, "W")
-        for name in ("theta_C", "theta_N_C", "theta_0_C"):
-            _check_finite(name, getattr(self, name), "degC")
-        check_non_negative("alpha_Cu_per_K", self.alpha_Cu_per_K, "1/K")
-        check_non_negative("k_eta_add", self.k_eta_add)
-        if self.k_eta_add >= 1:
-            raise ParameterError(f"k_eta_add = {self.k_eta_add!r}: must be < 1")
         for name in ("theta_C", "theta_N_C"):
             if self.resistance_ohm(getattr(self, name)) <= 0:
                 raise ParameterError(

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 from typing import ClassVar
 
-from energy_sim.checks import SCHEMA_CONFIG, check_non_negative
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_non_negative
 from energy_sim.drive.converters import InverterParams, RectifierParams
 from energy_sim.drive.dc_bus import DcBusParams
 from energy_sim.drive.kr210 import KR210_INVERTERS, KR210_MOTORS, P_CAB_W
@@ -30,6 +30,7 @@ class DriveParams:
     """
 
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {"P_cab_W": Limit(0.0, 1e6, "W")}
 
     motors: tuple[MotorParams, ...] = KR210_MOTORS
     inverters: tuple[InverterParams, ...] = KR210_INVERTERS
@@ -38,6 +39,7 @@ class DriveParams:
     P_cab_W: float = P_CAB_W
 
     def __post_init__(self) -> None:
+        check_limits(self)
         for name, items, cls in (
             ("motors", self.motors, MotorParams),
             ("inverters", self.inverters, InverterParams),

@@ -8,12 +8,12 @@ load on the drives, added to the rigid-body torques in :mod:`.loads`, so the
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits
 from energy_sim.exceptions import ParameterError
 
 #: Joint speed [rad/s] below which Coulomb friction is zero (numerical rest).
@@ -25,17 +25,21 @@ class FrictionParams:
     """Joint-side linear friction per axis, Meike (7): K_c [N·m], K_v [N·m·s/rad]."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    #: per axis (docs/limits.md): up to ~10x the largest KUKA joint torque
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "K_c_Nm": Limit(0.0, 1e5, "N m"),
+        "K_v_Nm_s_per_rad": Limit(0.0, 1e6, "N m s/rad"),
+    }
 
     K_c_Nm: tuple[float, ...]
     K_v_Nm_s_per_rad: tuple[float, ...]
 
     def __post_init__(self) -> None:
+        check_limits(self)
         for name in ("K_c_Nm", "K_v_Nm_s_per_rad"):
             values = tuple(float(x) for x in getattr(self, name))
-            if len(values) != len(self.K_c_Nm):
+            if len(values) != len(self.K_c_Nm) or not values:
                 raise ParameterError(f"{name} = {list(values)!r}: needs one value per axis")
-            if any(not (math.isfinite(x) and x >= 0) for x in values):
-                raise ParameterError(f"{name} = {list(values)!r}: every value must be >= 0")
             object.__setattr__(self, name, values)
 
     def torque(self, qd: np.ndarray, beta: float = 1.0) -> np.ndarray:

@@ -25,11 +25,17 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple
+from typing import Any, ClassVar, Literal, NamedTuple
 
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG, check_positive, check_vector
+from energy_sim.checks import (
+    SCHEMA_CONFIG,
+    Limit,
+    check_limits,
+    check_vector,
+    positive,
+)
 from energy_sim.exceptions import ParameterError, TrajectoryError
 from energy_sim.motion.trajectory import AxisLimits, PtpMove, check_override, plan_ptp
 
@@ -55,13 +61,14 @@ class StandstillStep:
     """The robot stands still ``duration_s`` [s]: ``process`` (welding, gripping) or ``wait``."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {"duration_s": positive(86400.0, "s")}  # a day
 
     duration_s: float
     kind: Literal["process", "wait"] = "process"
     type: Literal["standstill"] = "standstill"
 
     def __post_init__(self) -> None:
-        check_positive("duration_s", self.duration_s, "s")
+        check_limits(self)
         if self.kind not in STANDSTILL_KINDS:
             raise ParameterError(
                 f"kind = {self.kind!r}: unknown standstill kind; allowed: "
@@ -84,6 +91,8 @@ class HomeStep:
 
 Step = PtpStep | StandstillStep | HomeStep
 STANDSTILL_KINDS = ("process", "wait")
+#: Largest joint value of a pose [deg] (ten turns; the joint ranges are checked when planning).
+MAX_POSE_DEG = 3600.0
 
 
 @dataclass(frozen=True)
@@ -98,6 +107,11 @@ class ProgramSpec:
         poses = {}
         for name, pose in dict(self.poses_deg).items():
             poses[name] = check_vector(f"poses_deg.{name}", pose, None, "deg")
+            if any(abs(x) > MAX_POSE_DEG for x in poses[name]):
+                raise ParameterError(
+                    f"poses_deg.{name} = {list(poses[name])!r}: every joint value must be in "
+                    f"[-{MAX_POSE_DEG:g}, {MAX_POSE_DEG:g}] deg"
+                )
         object.__setattr__(self, "poses_deg", poses)
         object.__setattr__(self, "steps", tuple(self.steps))
         names = sorted(poses)
@@ -261,6 +275,28 @@ class ProgramPlan:
             for s in self.segments
         ]
 
+    def sample_count(
+        self, dt_s: float, hold_until_s: float | None = None, standstill_dt_s: float | None = None
+    ) -> int:
+        """Number of samples :meth:`sample` makes with these steps, without making them.
+
+        For resource bounds before allocation (docs/reliability.md).
+        """
+        count = 0
+        for seg in self.segments:
+            if seg.duration_s <= 0.0:
+                continue
+            if seg.move is None:
+                count += sum(_standstill_steps(seg.duration_s, dt_s, standstill_dt_s))
+            else:
+                count += max(1, math.ceil(seg.duration_s * seg.beta / dt_s - 1e-9))
+        end = self.duration_s
+        if hold_until_s is not None and hold_until_s > end:
+            count += sum(_standstill_steps(hold_until_s - end, dt_s, standstill_dt_s)) + 1
+        else:
+            count += 1
+        return count
+
     def sample(
         self, dt_s: float, hold_until_s: float | None = None, standstill_dt_s: float | None = None
     ) -> Motion:
@@ -326,6 +362,14 @@ class ProgramPlan:
 SETTLE_S = 0.2
 
 
+def _standstill_steps(duration: float, dt_s: float, coarse_dt_s: float | None) -> tuple[int, ...]:
+    """Steps of a standstill of ``duration``: (n,) at ``dt_s``, or (n1, n2) fine then coarse."""
+    if coarse_dt_s is None or coarse_dt_s <= dt_s or duration <= SETTLE_S:
+        return (max(1, math.ceil(duration / dt_s - 1e-9)),)
+    n1 = max(1, math.ceil(SETTLE_S / dt_s - 1e-9))
+    return (n1, max(1, math.ceil((duration - SETTLE_S) / coarse_dt_s - 1e-9)))
+
+
 def standstill_nodes(
     t0: float, t1: float, dt_s: float, coarse_dt_s: float | None, extra: tuple[float, ...] = ()
 ) -> np.ndarray:
@@ -335,12 +379,11 @@ def standstill_nodes(
     """
     if t1 <= t0:
         return np.array([t0])
-    if coarse_dt_s is None or coarse_dt_s <= dt_s or t1 - t0 <= SETTLE_S:
-        n = max(1, math.ceil((t1 - t0) / dt_s - 1e-9))
-        nodes = np.linspace(t0, t1, n + 1)
+    steps = _standstill_steps(t1 - t0, dt_s, coarse_dt_s)
+    if len(steps) == 1:
+        nodes = np.linspace(t0, t1, steps[0] + 1)
     else:
-        n1 = max(1, math.ceil(SETTLE_S / dt_s - 1e-9))
-        n2 = max(1, math.ceil((t1 - t0 - SETTLE_S) / coarse_dt_s - 1e-9))
+        n1, n2 = steps
         nodes = np.concatenate(
             [np.linspace(t0, t0 + SETTLE_S, n1 + 1)[:-1], np.linspace(t0 + SETTLE_S, t1, n2 + 1)]
         )

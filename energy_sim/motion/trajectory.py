@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import ruckig
 
-from energy_sim.checks import SCHEMA_CONFIG
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits
 from energy_sim.exceptions import ParameterError, TrajectoryError
 
 
@@ -28,12 +29,19 @@ class AxisLimits:
     """Per-axis kinematic limits: velocity [rad/s or m/s], acceleration [/s²], jerk [/s³]."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    #: per axis [rad or m per s^k] (docs/limits.md): far beyond any industrial axis
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "v_max": Limit(1e-4, 100.0, "/s"),
+        "a_max": Limit(1e-4, 1e4, "/s^2"),
+        "j_max": Limit(1e-3, 1e6, "/s^3"),
+    }
 
     v_max: tuple[float, ...]
     a_max: tuple[float, ...]
     j_max: tuple[float, ...]
 
     def __post_init__(self) -> None:
+        check_limits(self)
         n = len(self.v_max)
         for name in ("v_max", "a_max", "j_max"):
             values = tuple(float(x) for x in getattr(self, name))
@@ -41,9 +49,6 @@ class AxisLimits:
                 raise ParameterError(
                     f"{name} = {list(values)!r}: needs one value per axis ({n} axes)"
                 )
-            bad = [x for x in values if not (math.isfinite(x) and x > 0)]
-            if bad:
-                raise ParameterError(f"{name} = {list(values)!r}: every value must be > 0")
             object.__setattr__(self, name, values)
 
     @property
@@ -60,14 +65,21 @@ class AxisLimits:
         )
 
 
+#: The smallest override ratio planned (a 0.1 % override): far below any industrial use
+#: (Meike's smallest β_min is 8 %), above where Ruckig's numerics fail (docs/limits.md).
+MIN_OVERRIDE = 1e-3
+
+
 def check_override(beta: float, name: str = "override") -> float:
-    """Return β if 0 < β <= 1, else raise ParameterError naming ``name``."""
+    """Return β if MIN_OVERRIDE <= β <= 1, else raise ParameterError naming ``name``."""
     try:
-        ok = math.isfinite(beta) and 0.0 < beta <= 1.0
+        ok = not isinstance(beta, bool) and math.isfinite(beta) and MIN_OVERRIDE <= beta <= 1.0
     except TypeError:
         ok = False
     if not ok:
-        raise ParameterError(f"{name} = {beta!r}: override ratio must be in (0, 1]")
+        raise ParameterError(
+            f"{name} = {beta!r}: override ratio must be in [{MIN_OVERRIDE:g}, 1] (in (0, 1])"
+        )
     return float(beta)
 
 

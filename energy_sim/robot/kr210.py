@@ -24,12 +24,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG, check_non_negative, check_positive, check_vector
+from energy_sim.checks import (
+    SCHEMA_CONFIG,
+    Limit,
+    check_limits,
+    check_positive,
+    check_vector,
+    positive,
+)
 from energy_sim.dynamics.friction import FrictionParams
 from energy_sim.exceptions import ModelError, ParameterError
 from energy_sim.motion.trajectory import AxisLimits
@@ -156,6 +163,13 @@ class PayloadParams:
 
     __pydantic_config__ = SCHEMA_CONFIG
 
+    #: (docs/limits.md): up to ~10x the rated 210 kg; CoM within 5 m of the flange
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "mass_kg": Limit(1e-3, 2000.0, "kg"),
+        "com_m": Limit(-5.0, 5.0, "m"),
+        "inertia_kg_m2": Limit(-1e4, 1e4, "kg m^2"),
+    }
+
     mass_kg: float = 154.0
     #: centre of mass in the flange frame [m]
     com_m: tuple[float, float, float] = (0.0, 0.0, 0.24)
@@ -164,7 +178,7 @@ class PayloadParams:
     inertia_kg_m2: tuple[float, ...] = (4.1118, 6.16513, 4.36333)
 
     def __post_init__(self) -> None:
-        check_positive("mass_kg", self.mass_kg, "kg")
+        check_limits(self)
         object.__setattr__(self, "com_m", check_vector("com_m", self.com_m, 3, "m"))
         n = len(self.inertia_kg_m2) if isinstance(self.inertia_kg_m2, tuple | list) else 0
         if n not in (3, 6):
@@ -240,6 +254,15 @@ class BalancerParams:
 
     __pydantic_config__ = SCHEMA_CONFIG
 
+    #: (docs/limits.md): a balancer within the robot's size, forces up to 10 MN
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "d_m": positive(10.0, "m"),
+        "r_m": positive(10.0, "m"),
+        "q2_bal0_rad": Limit(-2 * math.pi, 2 * math.pi, "rad"),
+        "k_sp_N_per_m": positive(1e8, "N/m"),
+        "f0_N": Limit(0.0, 1e7, "N"),
+    }
+
     d_m: float = 0.803  # |OA| [m]
     r_m: float = 0.200  # |OB| [m]
     q2_bal0_rad: float = -1.4732  # A2 angle of full backstroke [rad] (-84.41°)
@@ -247,16 +270,11 @@ class BalancerParams:
     f0_N: float = 15900.0  # spring force at q2 = q2_bal0, Meike (9) [N]
 
     def __post_init__(self) -> None:
-        check_positive("d_m", self.d_m, "m")
-        check_positive("r_m", self.r_m, "m")
+        check_limits(self)
         if not self.r_m < self.d_m:
             raise ParameterError(
                 f"r_m = {self.r_m!r} m: must be < d_m = {self.d_m!r} m (l0 = d - r)"
             )
-        if not math.isfinite(self.q2_bal0_rad):
-            raise ParameterError(f"q2_bal0_rad = {self.q2_bal0_rad!r} rad: must be finite")
-        check_positive("k_sp_N_per_m", self.k_sp_N_per_m, "N/m")
-        check_non_negative("f0_N", self.f0_N, "N")
         if self.springlength_m == -1.0:
             raise ParameterError(
                 f"f0_N = {self.f0_N!r} N: gives a tendon springlength of exactly -1 m, which "

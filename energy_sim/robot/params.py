@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
-from energy_sim.checks import SCHEMA_CONFIG, check_non_negative
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits
 from energy_sim.drive.brakes import T_MIN_S
 from energy_sim.drive.params import DriveParams
 from energy_sim.dynamics.friction import FrictionParams
@@ -26,15 +28,17 @@ class BrakeSettings:
     """Brake release delay T_b [s] (Meike (35)) and the controller's minimum delay."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "T_b_s": Limit(0.0, math.inf, "s"),
+        "T_min_s": Limit(0.0, 100.0, "s"),
+    }
 
     T_b_s: float = 20.0  #: Meike IV-B, reference mode O1; ``inf``: never close
     T_min_s: float = T_MIN_S  #: Meike IV-B: the lowest delay the controller allows, t_d
     dynamic_release_at_end: bool = False  #: Meike O3/O6: T_min after reaching home
 
     def __post_init__(self) -> None:
-        if isinstance(self.T_b_s, bool) or not (self.T_b_s >= 0):  # inf allowed: never close
-            raise ParameterError(f"T_b_s = {self.T_b_s!r} s: must be >= 0 (.inf = never close)")
-        check_non_negative("T_min_s", self.T_min_s, "s")
+        check_limits(self)  # T_b_s = inf: never close
         if not isinstance(self.dynamic_release_at_end, bool):
             raise ParameterError(
                 f"dynamic_release_at_end = {self.dynamic_release_at_end!r}: must be true or false"

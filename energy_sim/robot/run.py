@@ -24,6 +24,7 @@ from energy_sim.drive.brakes import BrakeSchedule, brake_schedule
 from energy_sim.drive.chain import PowerTrace, simulate_drive
 from energy_sim.drive.ledger import EnergyLedger, energy_ledger
 from energy_sim.dynamics.loads import JointLoads, MotorLoads, joint_loads, motor_loads
+from energy_sim.exceptions import ResourceError
 from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, ProgramTimings
 from energy_sim.motion.signals import timings_from_signals
 from energy_sim.robot.model import RobotModel
@@ -48,15 +49,40 @@ class RobotRun:
     signal_timings: ProgramTimings  #: from the APPL_RUN / IN_HOME / STOPPED signals
 
 
+#: Default bound on the samples of one robot's trace (~1 kB each with every
+#: stage record and the trace file): about 2 GB (docs/reliability.md).
+MAX_SAMPLES = 2_000_000
+
+
+def check_samples(plan: ProgramPlan, dt_s, hold_until_s, standstill_dt_s, max_samples) -> int:
+    """The program's sample count, or ResourceError above ``max_samples`` (None: no bound)."""
+    n = plan.sample_count(dt_s, hold_until_s, standstill_dt_s)
+    if max_samples is not None and n > max_samples:
+        hold = f" and the hold until hold_until_s = {hold_until_s!r} s" if hold_until_s else ""
+        raise ResourceError(
+            f"dt_s = {dt_s!r} s: the program's {plan.duration_s:.6g} s ({len(plan.segments)} "
+            f"steps){hold} need {n:,} samples, more than max_samples = {max_samples:,}; use a "
+            "coarser dt_s, shorter standstills, or raise the limit (--max-samples)"
+        )
+    return n
+
+
 def run_program(
     robot: RobotModel,
     program: ProgramSpec,
     dt_s: float = 1e-3,
     hold_until_s: float | None = None,
     home_override: float | None = None,
+    *,
+    max_samples: int | None = MAX_SAMPLES,
 ) -> RobotRun:
-    """Plan, sample, load, drive: one run of ``program`` on ``robot``."""
+    """Plan, sample, load, drive: one run of ``program`` on ``robot``.
+
+    Refuses (ResourceError) a program needing more than ``max_samples`` samples
+    before allocating them.
+    """
     p = robot.plan(program, home_override)
+    check_samples(p, dt_s, hold_until_s, None, max_samples)
     motion = p.sample(dt_s, hold_until_s)
     split = robot.dynamics.split(motion.q, motion.qd, motion.qdd)
     loads = joint_loads(split, motion.qd, robot.params.friction)
@@ -92,7 +118,15 @@ class RobotSetup:
     program: ProgramSpec
     dt_s: float = 1e-3  #: sample step [s] (the move home at override β: dt/β)
     hold_until_s: float | None = None  #: wait at home until this time [s]
+    max_samples: int | None = MAX_SAMPLES  #: resource bound (None: none)
 
     def run(self, home_override: float | None = None) -> RobotRun:
         """:func:`run_program` with this setup's program and steps."""
-        return run_program(self.robot, self.program, self.dt_s, self.hold_until_s, home_override)
+        return run_program(
+            self.robot,
+            self.program,
+            self.dt_s,
+            self.hold_until_s,
+            home_override,
+            max_samples=self.max_samples,
+        )

@@ -31,33 +31,172 @@ class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=False)
 
 
+#: Largest scenario file read [bytes]: scenarios are hand-written text (the bundled
+#: welding cell is 12 kB); a larger file is almost certainly not a scenario.
+MAX_SCENARIO_BYTES = 2_000_000
+#: Largest number of values a scenario may expand to, counting every use of a
+#: YAML alias (anchors shared by the robots are fine; a "billion laughs" is not).
+MAX_SCENARIO_NODES = 200_000
+#: Longest value or list of keys quoted in a message [characters].
+MAX_QUOTE = 60
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """YAML safe loader that refuses duplicate keys (the later would silently win)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict[Any, Any] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                hash(key)
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"a mapping key must be a plain value, got {_short(key)}",
+                    key_node.start_mark,
+                ) from None
+            if key in seen:
+                first = seen[key]
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"duplicate key {key!r} (first at line {first.line + 1}); each key may "
+                    "appear once per mapping",
+                    key_node.start_mark,
+                )
+            seen[key] = key_node.start_mark
+        return super().construct_mapping(node, deep=deep)
+
+
+# PyYAML follows YAML 1.1, where ``1e6`` and ``5.0e6`` (no sign after the e) are
+# strings; read them as numbers, as YAML 1.2 and every user expects.
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping from ``path`` or raise :class:`ScenarioError`."""
+    """Read a YAML mapping from ``path`` or raise :class:`ScenarioError`.
+
+    Strict: duplicate keys are errors, the file may hold at most
+    :data:`MAX_SCENARIO_BYTES` and expand (aliases counted at every use) to at
+    most :data:`MAX_SCENARIO_NODES` values.
+    """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ScenarioError(f"{path}: scenario file not found")
+    if not path.is_file():
+        raise ScenarioError(f"{path}: not a file (a scenario is a YAML file)")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        size = path.stat().st_size
+        if size > MAX_SCENARIO_BYTES:
+            raise ScenarioError(
+                f"{path}: {size} bytes; a scenario file may have at most {MAX_SCENARIO_BYTES} bytes"
+            )
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise ScenarioError(f"{path}: malformed YAML{where}: {problem}") from None
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: malformed YAML: nested too deeply") from None
     if not isinstance(data, dict):
         raise ScenarioError(
             f"{path}: top level must be a mapping with a 'kind:' key, got {type(data).__name__}"
         )
+    n = _expanded_size(data)
+    if n > MAX_SCENARIO_NODES:
+        raise ScenarioError(
+            f"{path}: expands to more than {MAX_SCENARIO_NODES} values (YAML aliases counted "
+            "at every use); a scenario this large is refused"
+        )
     return data
 
 
+def _expanded_size(data: Any, limit: int = MAX_SCENARIO_NODES) -> int:
+    """Number of values of ``data`` with shared (aliased) parts counted at every use.
+
+    Memoised by object identity, so a "billion laughs" is measured in linear time;
+    stops counting above ``limit``.
+    """
+    memo: dict[int, int] = {}
+
+    def size(x: Any, depth: int) -> int:
+        if depth > 200:
+            return limit + 1
+        if isinstance(x, dict):
+            items: Any = list(x.keys()) + list(x.values())
+        elif isinstance(x, list):
+            items = x
+        else:
+            return 1
+        key = id(x)
+        if key not in memo:
+            total = 1
+            for item in items:
+                total += size(item, depth + 1)
+                if total > limit:
+                    break
+            memo[key] = total
+        return memo[key]
+
+    return size(data, 0)
+
+
 def validate(model: type[BaseModel], data: dict[str, Any], source: str) -> Any:
-    """Validate ``data`` against ``model``; raise one-line :class:`ScenarioError`."""
+    """Validate ``data`` against ``model``; raise one-line :class:`ScenarioError`.
+
+    Strict about types: pydantic would turn ``"0.5"`` or ``true`` into a number
+    and ``1`` into a boolean; :func:`check_no_coercion` refuses that.
+    """
     try:
-        return model.model_validate(data)
+        spec = model.model_validate(data)
     except pydantic.ValidationError as exc:
         raise ScenarioError(f"{source}: {format_validation_error(exc, model)}") from None
+    check_no_coercion(data, spec, source)
+    return spec
+
+
+def check_no_coercion(raw: Any, value: Any, source: str, path: tuple = ()) -> None:
+    """Raise ScenarioError where a YAML string or boolean became a number (or a number a bool)."""
+    if isinstance(raw, dict):
+        for key, item in raw.items():
+            if isinstance(value, dict):
+                if key in value:
+                    check_no_coercion(item, value[key], source, (*path, key))
+            elif isinstance(key, str) and hasattr(value, key) and not key.startswith("_"):
+                check_no_coercion(item, getattr(value, key), source, (*path, key))
+        return
+    if isinstance(raw, list):
+        if isinstance(value, list | tuple) and len(value) == len(raw):
+            for i, (a, b) in enumerate(zip(raw, value, strict=True)):
+                check_no_coercion(a, b, source, (*path, i))
+        return
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if isinstance(raw, bool) and number:
+        raise ScenarioError(
+            f"{source}: {_dotted(list(path))} = {raw!r}: must be a number, not true/false"
+        )
+    if isinstance(raw, str) and number:
+        raise ScenarioError(
+            f"{source}: {_dotted(list(path))} = {_short(raw)}: must be a plain number in the "
+            "unit the key names (SI), not a string"
+        )
+    if isinstance(value, bool) and not isinstance(raw, bool):
+        raise ScenarioError(
+            f"{source}: {_dotted(list(path))} = {_short(raw)}: must be true or false"
+        )
 
 
 def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
@@ -98,13 +237,17 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
 def _merge_path(path: str, msg: str) -> str:
     """Turn ``("axis", "R_ohm = -1: ...")`` into ``axis.R_ohm = -1: ...``."""
     head = msg.split(" ", 1)[0]
-    if head.endswith(":") and re.fullmatch(r"[A-Za-z_][\w.\[\]]*", head[:-1]):
-        return f"{path}.{msg}" if path else msg  # "robot.brakes: ..." below ``path``
-    if msg.startswith(f"{head} = ") and re.fullmatch(r"[A-Za-z_][\w.\[\]]*", head):
-        if path == head or path.endswith(f".{head}"):
-            return f"{path[: len(path) - len(head)]}{msg}"
-        return f"{path}.{msg}" if path else msg
-    return f"{path}: {msg}" if path else msg
+    key = head[:-1] if head.endswith(":") else head
+    named = re.fullmatch(r"[A-Za-z_][\w.\[\]]*", key) and (
+        head.endswith(":") or msg.startswith(f"{head} = ")
+    )
+    if not named:
+        return f"{path}: {msg}" if path else msg
+    if not path:
+        return msg
+    if path == key or path.endswith(f".{key}"):  # the message names the key itself
+        return f"{path[: len(path) - len(key)]}{msg}"
+    return f"{path}.{msg}"  # "robot.brakes: ..." below ``path``
 
 
 def _walk(model: Any, loc: list[Any]) -> tuple[list[Any], Any]:
@@ -164,7 +307,7 @@ def _dotted(loc: list[Any]) -> str:
 
 def _short(value: Any) -> str:
     text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return text if len(text) <= MAX_QUOTE else text[: MAX_QUOTE - 3] + "..."
 
 
 def _field_names(node: Any) -> list[str]:

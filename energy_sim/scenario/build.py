@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from energy_sim.exceptions import EnergySimError, ModelError, ScenarioError
+from energy_sim.exceptions import EnergySimError, ResourceError, ScenarioError
 
 if TYPE_CHECKING:
     from energy_sim.axis.study import AxisSetup
@@ -27,17 +27,27 @@ if TYPE_CHECKING:
 DEFAULT_AXIS_MODEL = ("cartesian_axis", "scene.xml")
 
 
-def build(scenario: Scenario) -> AxisSetup | RobotSetup | CellSetup:
-    """The setup of ``scenario``'s kind (each has a ``run()``)."""
+#: Default resource bound of the builders (samples; docs/reliability.md).
+DEFAULT_MAX_SAMPLES = 2_000_000
+
+
+def build(
+    scenario: Scenario, *, max_samples: int | None = DEFAULT_MAX_SAMPLES
+) -> AxisSetup | RobotSetup | CellSetup:
+    """The setup of ``scenario``'s kind (each has a ``run()``).
+
+    ``max_samples`` bounds the samples a run may allocate (None: no bound); a
+    scenario needing more is refused before any allocation.
+    """
     builders: dict[str, Callable] = {
         "cartesian_axis": build_axis,
         "robot_program": build_robot,
         "welding_cell": build_cell,
     }
-    return builders[scenario.spec.kind](scenario)
+    return builders[scenario.spec.kind](scenario, max_samples=max_samples)
 
 
-def build_axis(scenario: Scenario) -> AxisSetup:
+def build_axis(scenario: Scenario, *, max_samples: int | None = DEFAULT_MAX_SAMPLES) -> AxisSetup:
     """``kind: cartesian_axis`` → :class:`~energy_sim.axis.study.AxisSetup`."""
     from energy_sim.axis.model import CartesianAxis
     from energy_sim.axis.study import AxisSetup
@@ -55,24 +65,32 @@ def build_axis(scenario: Scenario) -> AxisSetup:
         test_t1=spec.test_t1,
         regenerative=spec.regenerative,
         ruckig_limits=spec.ruckig_limits,
+        max_samples=max_samples,
     )
 
 
-def build_robot(scenario: Scenario) -> RobotSetup:
+def build_robot(scenario: Scenario, *, max_samples: int | None = DEFAULT_MAX_SAMPLES) -> RobotSetup:
     """``kind: robot_program`` → :class:`~energy_sim.robot.run.RobotSetup` (model compiled)."""
     from energy_sim.robot.model import RobotModel
-    from energy_sim.robot.run import RobotSetup
+    from energy_sim.robot.run import RobotSetup, check_samples
 
     spec = _expect(scenario, "robot_program")
     with _at(scenario, "robot"):
         robot = RobotModel(spec.robot)
     program = spec.program.spec
     with _at(scenario, "program"):
-        robot.plan(program)  # poses in range, every move plannable
-    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s)
+        plan = robot.plan(program)  # poses in range, every move plannable
+    with _at(scenario, "program"):
+        check_samples(plan, spec.dt_s, spec.hold_until_s, None, max_samples)
+    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s, max_samples)
 
 
-def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None) -> CellSetup:
+def build_cell(
+    scenario: Scenario,
+    progress: Callable[[str], None] | None = None,
+    *,
+    max_samples: int | None = DEFAULT_MAX_SAMPLES,
+) -> CellSetup:
     """``kind: welding_cell`` → :class:`~energy_sim.cell.study.CellSetup`.
 
     Each robot's reference program is planned and split by MuJoCo once; the
@@ -86,7 +104,16 @@ def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None
     robots = []
     for name, r in spec.robots.items():
         with _at(scenario, f"robots.{name}.program"):
-            robots.append(CellRobot(name, r.robot, r.program.spec, spec.dt_s, spec.standstill_dt_s))
+            robots.append(
+                CellRobot(
+                    name,
+                    r.robot,
+                    r.program.spec,
+                    spec.dt_s,
+                    spec.standstill_dt_s,
+                    max_samples=max_samples,
+                )
+            )
         if progress:
             progress(f"{name}: MuJoCo split of the reference program")
     with _at(scenario, "robots"):
@@ -134,10 +161,13 @@ def _expect(scenario: Scenario, kind: str):
 
 
 class _at:
-    """Context: physics errors while building become ScenarioError at ``file: key``."""
+    """Context: physics errors while building become ScenarioError at ``file: key``.
+
+    A resource bound names the file and the robot only (its message names the keys).
+    """
 
     def __init__(self, scenario: Scenario, key: str) -> None:
-        self.prefix = f"{scenario.path}: {key}"
+        self.path, self.key = scenario.path, key
 
     def __enter__(self) -> None:
         return None
@@ -145,6 +175,9 @@ class _at:
     def __exit__(self, kind, exc, tb) -> bool:
         if exc is None or isinstance(exc, ScenarioError):
             return False
-        if isinstance(exc, ModelError | EnergySimError):
-            raise ScenarioError(f"{self.prefix}: {exc}") from None
+        if isinstance(exc, ResourceError):
+            key = self.key.removesuffix("program").rstrip(".")
+            raise ResourceError(f"{self.path}: {key + ': ' if key else ''}{exc}") from None
+        if isinstance(exc, EnergySimError):
+            raise ScenarioError(f"{self.path}: {self.key}: {exc}") from None
         return False
