@@ -9,8 +9,9 @@ exits with status 2, writing nothing.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from energy_sim.exceptions import EnergySimError
@@ -175,13 +176,17 @@ def one_line(exc: BaseException) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the process exit status (0 ok, 2 bad input, 130 interrupted)."""
     args = build_parser().parse_args(argv)
+    scenario = None
     try:
         scenario = load_scenario(args.scenario)
         out_dir = args.out if args.out is not None else Path("runs") / scenario.name
         out_dir = check_output_dir(out_dir)  # before any work: refuse foreign folders
-        report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet, args.max_samples)
+        with mujoco_warnings() as warned:
+            report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet, args.max_samples)
+        if warned:
+            _stderr(f"energy-sim: warning: {summarise_warnings(warned)}")
     except EnergySimError as exc:
-        _stderr(f"energy-sim: error: {one_line(exc)}")
+        _stderr(f"energy-sim: error: {one_line(_with_file(exc, scenario))}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         _stderr("energy-sim: interrupted; no output written (an earlier result is unchanged)")
@@ -196,6 +201,45 @@ def main(argv: Sequence[str] | None = None) -> int:
         _stderr(f"energy-sim: interrupted; the outputs are complete in {out_dir}/")
         return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+@contextlib.contextmanager
+def mujoco_warnings() -> Iterator[list[str]]:
+    """Collect MuJoCo's warnings (``mju_warning``) instead of printing each one.
+
+    Yields the list the messages are appended to; the previous handler is
+    restored on exit.
+    """
+    import mujoco
+
+    warned: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(warned.append)
+    try:
+        yield warned
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def summarise_warnings(warned: Sequence[str]) -> str:
+    """One line: how many MuJoCo warnings, the distinct ones with their counts."""
+    import re
+
+    counts: dict[str, int] = {}
+    for text in warned:  # "... at DOF 3. ... Time = 0.0120." -> one kind per message
+        key = re.sub(r"[-+]?\d+(\.\d+)?([eE][-+]?\d+)?", "#", " ".join(text.split()))
+        counts[key] = counts.get(key, 0) + 1
+    kinds = "; ".join(f"{k} (x{n})" for k, n in list(counts.items())[:3])
+    more = f"; and {len(counts) - 3} more kinds" if len(counts) > 3 else ""
+    return f"MuJoCo warned {len(warned)} time(s): {kinds}{more}; the numbers may be unreliable"
+
+
+def _with_file(exc: EnergySimError, scenario: Scenario | None) -> str:
+    """The message, led by the scenario file if the run phase did not name it."""
+    text = str(exc)
+    if scenario is None or str(scenario.path) in text:
+        return text
+    return f"{scenario.path}: {text}"
 
 
 def _stderr(line: str) -> None:

@@ -50,3 +50,13 @@ class ResourceError(EnergySimError):
     The limit is a parameter of the builders (``max_samples``) and the
     command line's ``--max-samples``; see docs/reliability.md.
     """
+
+
+class ConsistencyError(EnergySimError):
+    """Two independent computations of one number disagree beyond their stated tolerance.
+
+    E.g. the axis's closed form (Carabin (7)/(8)) and its MuJoCo simulation, or
+    a cell robot's energy from the β identity and from a fresh re-simulation.
+    Raised instead of printing both: a disagreement is a model fault (an MJCF
+    that is not the parameters' axis, a limit force, a broken identity).
+    """

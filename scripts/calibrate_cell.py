@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import argparse
 import copy
+import sys
 
 import numpy as np
-import yaml
 
+from energy_sim.exceptions import EnergySimError, ScenarioError
 from energy_sim.motion.program import ProgramSpec, plan
 from energy_sim.motion.trajectory import plan_ptp
 from energy_sim.robot.kr210 import KR210_LIMITS, KR210_RANGE_RAD
+from energy_sim.scenario import load_scenario
+from energy_sim.scenario.base import read_yaml
 
 T_GC_S = 43.7  # global cycle (Table III O2/O3 deltas, see the module docstring)
 USAGE = {"R1": 1.00, "R2": 0.48, "R3": 0.79, "R4": 0.91}  # Table II
@@ -69,11 +72,34 @@ def solve_last_a1(last_deg: list[float], home_deg: list[float], t_h: float) -> f
     return 0.5 * (lo + hi)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario")
-    args = ap.parse_args()
-    data = yaml.safe_load(open(args.scenario, encoding="utf-8"))
+    args = ap.parse_args(argv)
+    try:
+        if load_scenario(args.scenario).spec.kind != "welding_cell":
+            raise ScenarioError(f"{args.scenario}: kind must be welding_cell")
+        data = read_yaml(args.scenario)  # validated above; the raw keys are edited below
+        for name, robot in data["robots"].items():
+            if name not in USAGE:
+                raise ScenarioError(
+                    f"{args.scenario}: robots.{name}: this script knows Meike's robots "
+                    f"{', '.join(USAGE)} only"
+                )
+            steps = robot["program"]["steps"]
+            if len(steps) < 3 or "to" not in steps[-3] or "duration_s" not in steps[-2]:
+                raise ScenarioError(
+                    f"{args.scenario}: robots.{name}.program.steps: must end with a ptp move, "
+                    "a standstill and the move home"
+                )
+        _calibrate(data)
+    except EnergySimError as exc:
+        print(f"calibrate_cell: error: {' '.join(str(exc).split())[:1000]}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _calibrate(data: dict) -> None:
     ranges = np.asarray(KR210_RANGE_RAD)
     print(f"t_gc = {T_GC_S} s")
     for name, robot in data["robots"].items():
@@ -112,4 +138,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -167,7 +167,7 @@ def test_study_beta_opt_is_that_of_whole_trace_energies(cell):
             return sub.robots[k].period(beta, T_b, sub.timing).E_J
 
     fast = run_cell_study(sub, 0.04)
-    slow = run_cell_study(SlowCell(), 0.04)
+    slow = run_cell_study(SlowCell(), 0.04, verify=False)
     for a, b in zip(fast.robots, slow.robots, strict=True):
         for T_b in BRAKE_DELAYS_S:
             assert a.beta_opt[T_b].beta == pytest.approx(b.beta_opt[T_b].beta, abs=0.005)

@@ -281,3 +281,39 @@ def test_forked_workers_give_the_same_study(cell):
         assert {T: o.beta for T, o in a.beta_opt.items()} == {
             T: o.beta for T, o in b.beta_opt.items()
         }
+
+
+def test_results_carry_the_beta_identity_cross_check(cli):
+    """Each robot re-simulated (Ruckig at β + MuJoCo) at its lowest β agrees with the study."""
+    _, out = cli
+    res = json.loads((out / "results.json").read_text())
+    for name, r in res["robots"].items():
+        v = r["verification"]
+        assert v["beta"] == pytest.approx(min(r["beta_opt"].values()), abs=1e-12), name
+        assert v["identity_kJ"] == pytest.approx(r["E_kJ"][v["strategy"]], rel=1e-12)
+        assert abs(v["resimulated_kJ"] / v["identity_kJ"] - 1) == pytest.approx(
+            v["rel_gap"], abs=1e-15
+        )
+        assert v["rel_gap"] <= 1e-9, (name, v)
+
+
+def test_a_broken_beta_identity_is_an_error_not_a_table_entry(cell, monkeypatch):
+    """Deliver 0: identity and re-simulation disagreeing beyond 1e-6 stops the study."""
+    from energy_sim.cell.study import run_cell_study
+    from energy_sim.exceptions import ConsistencyError
+
+    robot = cell.robots[2]
+    real = type(robot).period_direct
+
+    def off_by_1e5(self, beta, T_b_s, timing):
+        run = real(self, beta, T_b_s, timing)
+        return type("Run", (), {"E_J": run.E_J * (1 + 1e-5)})()
+
+    monkeypatch.setattr(type(robot), "period_direct", off_by_1e5)
+    with pytest.raises(
+        ConsistencyError, match=r"robot R1: at O1 \(override 1.0000.*1.00e-05 > 1e-06"
+    ):
+        run_cell_study(cell, grid_step=0.05)
+    monkeypatch.setattr(type(robot), "period_direct", real)
+    study = run_cell_study(cell, grid_step=0.05, verify=False)
+    assert all(r.verification is None for r in study.robots)

@@ -139,5 +139,7 @@ def test_damping_is_refused():
 def test_bad_shapes_and_friction(arm):
     with pytest.raises(ParameterError, match=r"need \(N, 3\)"):
         InverseDynamics(arm).split(np.zeros((4, 3)), np.zeros((4, 2)), np.zeros((4, 3)))
-    with pytest.raises(ParameterError, match=r"K_c_Nm = \[1.0, -1.0\] N m: must be in \[0, 100000\]"):
+    with pytest.raises(
+        ParameterError, match=r"K_c_Nm = \[1.0, -1.0\] N m: must be in \[0, 100000\]"
+    ):
         FrictionParams((1.0, -1.0), (1.0, 1.0))

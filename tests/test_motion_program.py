@@ -195,10 +195,19 @@ def test_bad_programs_from_plain_data(data, message):
     ("content", "message"),
     [
         ("t,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\n", "line 1: header must be time_s,APPL_RUN"),
-        ("time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\n0.1,2,0,0\n", "line 3: APPL_RUN = '2'"),
-        ("time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\n0,1,0,0\n", "line 3: time_s = 0.0 does not"),
-        ("time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\nx,1,0,0\n", "line 3: time_s = 'x' is not"),
-        ("time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0\n", "line 2: expected 4 values, got 3"),
+        ("time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\n0.1,2,0,0\n", "line 3, column APPL_RUN: '2'"),
+        (
+            "time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\n0,1,0,0\n",
+            "line 3, column time_s: 0.0 s does not",
+        ),
+        (
+            "time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\nx,1,0,0\n",
+            "line 3, column time_s: 'x' is not",
+        ),
+        (
+            "time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0\n",
+            "line 2: expected 4 values (time_s,APPL_RUN,IN_HOME,STOPPED), got 3",
+        ),
         ("time_s,APPL_RUN,IN_HOME,STOPPED\n0,1,0,0\n", "needs at least 2 samples"),
     ],
 )

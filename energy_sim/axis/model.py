@@ -19,7 +19,7 @@ import numpy as np
 
 from energy_sim.axis.profiles import ProfileSamples
 from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits
-from energy_sim.exceptions import ModelError, ParameterError
+from energy_sim.exceptions import ModelError, ParameterError, TrajectoryError
 
 JOINT_NAME = "X"
 CARRIAGE_BODY = "carriage"
@@ -193,10 +193,32 @@ class CartesianAxis:
             0.0,
             -p.gravity_m_s2 * math.cos(theta),
         )
+        # Inverse dynamics is the rigid-body force only: joint-limit, contact and
+        # equality constraint forces must never enter it (they would, silently,
+        # for a path that reaches the slide's range; the path is checked instead).
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT) | int(
+            mujoco.mjtDisableBit.mjDSBL_CONTACT
+        )
+        self.range_m = (
+            (float(m.jnt_range[jid, 0]), float(m.jnt_range[jid, 1]))
+            if m.jnt_limited[jid]
+            else (-math.inf, math.inf)
+        )
         # mujoco 4.0.1 caches mass-derived constants: without mj_setConst the
         # new mass and armature of this slide-only model are ignored by
         # mj_inverse (seen here; a hinge model picks them up at once).
         mujoco.mj_setConst(m, self.data)
+
+    def check_path(self, q: np.ndarray) -> None:
+        """Refuse positions [m] outside the slide's range (the MJCF joint ``range``)."""
+        lo, hi = self.range_m
+        q_min, q_max = float(np.min(q)), float(np.max(q))
+        if q_min < lo - 1e-9 or q_max > hi + 1e-9:
+            raise TrajectoryError(
+                f"the move spans x = {q_min:.4g} .. {q_max:.4g} m, outside the slide range "
+                f"[{lo:g}, {hi:g}] m of {self.model_path.name} (joint {JOINT_NAME!r}); "
+                "shorten path_length_m or widen the joint range"
+            )
 
     def joint_forces(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
@@ -232,6 +254,7 @@ class CartesianAxis:
             q, qd, qdd = samples.q, samples.qd, samples.qdd
         else:
             q, qd, qdd = samples.q[-1] - samples.q, -samples.qd, -samples.qdd
+        self.check_path(q)
         force, load = self.joint_forces(q, qd, qdd)
         K_r = p.K_r
         # Coulomb friction opposes the move; at the rest instants at both ends

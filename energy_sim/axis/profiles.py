@@ -89,14 +89,16 @@ class PtpProfile:
                 arr[sel] = val
         return out[0], out[1], out[2]
 
-    def sample(self, dt_s: float) -> ProfileSamples:
+    def sample(self, dt_s: float, subdivide: int = 1) -> ProfileSamples:
         """Sample each phase on its own uniform grid with step <= ``dt_s``.
 
-        Phase k of duration D gets n = ceil(D/dt) steps, so that phase
-        boundaries are grid nodes. A boundary node appears twice, with the
+        Phase k of duration D gets n = ceil(D/dt)·``subdivide`` steps, so that
+        phase boundaries are grid nodes. A boundary node appears twice, with the
         earlier phase's value, then the later phase's (one-sided limits): the
         trapezoidal profile's acceleration jumps there, and this keeps integrals
         over the samples (energy) second-order accurate. ``t`` is non-decreasing.
+        ``subdivide = 2`` halves every phase's step exactly (Richardson
+        extrapolation of the energy, :func:`energy_sim.axis.study.check_agreement`).
         """
         if not (math.isfinite(dt_s) and 0 < dt_s <= self.T_s):
             raise TrajectoryError(f"dt_s = {dt_s!r}: must be > 0 and <= T_s = {self.T_s!r} s")
@@ -106,7 +108,7 @@ class PtpProfile:
             duration = bp[k + 1] - bp[k]
             if duration <= 0.0:
                 continue
-            n = max(1, math.ceil(duration / dt_s - 1e-9))
+            n = max(1, math.ceil(duration / dt_s - 1e-9)) * subdivide
             tk = np.linspace(bp[k], bp[k + 1], n + 1)
             parts.append((tk, *self._phase(k, tk)))
         t, q, qd, qdd = (np.concatenate(col) for col in zip(*parts, strict=True))

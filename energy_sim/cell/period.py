@@ -172,6 +172,7 @@ class CellRobot:
         self.plan = self.robot.plan(program, home_override=1.0)
         check_samples(self.plan, dt_s, None, standstill_dt_s, max_samples)
         s = self.plan.sample(dt_s, standstill_dt_s=standstill_dt_s)
+        self.robot.check_motion(self.plan, s)
         self.motion = s
         self.split = self.robot.dynamics.split(s.q, s.qd, s.qdd)
         tm = self.plan.timings()

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -28,12 +28,33 @@ from energy_sim.cell.timing import (
     find_beta_opt,
 )
 from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, positive
-from energy_sim.exceptions import ParameterError
+from energy_sim.exceptions import ConsistencyError, ParameterError
 
 #: The β_opt search refines this many of the coarse grid's lowest local minima,
 #: each on a 0.5 % grid first (Meike (51) "to a resolution of 0.5 % or better").
 CANDIDATES = 3
 FINE_RESOLUTION = 0.005
+
+#: Largest relative gap allowed between a robot's period energy from the β
+#: identity (:meth:`CellRobot.energy`) and from a fresh Ruckig + MuJoCo
+#: re-simulation (:meth:`CellRobot.period_direct`). Measured on the bundled
+#: cell: <= 4e-14 over β in [β_min, 1] and T_b in {0.1, 2} s.
+VERIFY_RTOL = 1e-6
+
+
+class Verification(NamedTuple):
+    """One robot's cross-check: energies [J] of one period two independent ways."""
+
+    strategy: str
+    beta: float
+    T_b_s: float
+    identity_J: float  #: β identity + cached MuJoCo split (the study's numbers)
+    resimulated_J: float  #: Ruckig re-plan at β + MuJoCo inverse dynamics again
+
+    @property
+    def rel_gap(self) -> float:
+        return abs(self.resimulated_J - self.identity_J) / abs(self.identity_J)
+
 
 #: Brake delays [s] of the strategies, in the order of Table II's columns.
 BRAKE_DELAYS_S: tuple[float, ...] = tuple(dict.fromkeys(s.T_b_s for s in STRATEGIES))
@@ -53,6 +74,7 @@ class RobotStudy:
     signature: dict[float, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     runs: dict[str, PeriodEnergy] = field(default_factory=dict)  # by strategy name
     wear: dict[str, BrakeWear] = field(default_factory=dict)  # by strategy name
+    verification: Verification | None = None  #: the cross-check (None: not run)
 
     def change_pct(self, strategy: str) -> float:
         """Change of energy against O1 [%], as in Table III (negative: less energy)."""
@@ -148,12 +170,15 @@ def run_cell_study(
     lifetime_years: float = LIFETIME_YEARS,
     progress: Callable[[str], None] | None = None,
     workers: int = 1,
+    verify: bool = True,
 ) -> CellStudy:
     """All of Meike Sec. IV-B for ``cell``; ``progress`` is told each finished step.
 
     ``grid_step``: β grid of the search (Brent then refines to grid_step/100);
     ``workers`` > 1 runs the (robot, T_b) searches in forked processes (same
-    numbers: each search is deterministic and independent).
+    numbers: each search is deterministic and independent). ``verify``
+    re-simulates each robot's period at its lowest optimal β without the β
+    identity and raises ConsistencyError beyond :data:`VERIFY_RTOL`.
     """
     tm = cell.timing
     tasks = [(k, T_b) for k in range(len(cell.robots)) for T_b in BRAKE_DELAYS_S]
@@ -189,8 +214,32 @@ def run_cell_study(
                 limit_cycles=warranty_cycles,
                 lifetime_years=lifetime_years,
             )
+        if verify:
+            rs.verification = verify_robot(cell, k, rs)
         robots.append(rs)
     return CellStudy(tm.t_gc_s, tm.t_t_s, robots, total)
+
+
+def verify_robot(cell: Cell, k: int, rs: RobotStudy) -> Verification:
+    """Cross-check robot ``k`` at its strategy of lowest β (the β identity's hardest case)."""
+    s = min(STRATEGIES, key=lambda s: (rs.runs[s.name].beta, s.name))
+    beta = rs.runs[s.name].beta
+    robot, tm = cell.robots[k], cell.timing
+    v = Verification(
+        s.name,
+        beta,
+        s.T_b_s,
+        rs.runs[s.name].E_J,
+        robot.period_direct(beta, s.T_b_s, tm).E_J,
+    )
+    if not v.rel_gap <= VERIFY_RTOL:
+        raise ConsistencyError(
+            f"robot {robot.name}: at {s.name} (override {beta:.4f}, T_b = {s.T_b_s:g} s) the "
+            f"period takes {v.identity_J:.6g} J from the β identity and {v.resimulated_J:.6g} J "
+            f"re-simulated (relative gap {v.rel_gap:.2e} > {VERIFY_RTOL:g}); the model is not "
+            "time-scalable (velocity-dependent terms other than friction, or a sampling fault)"
+        )
+    return v
 
 
 _CELL: Cell | None = None

@@ -43,43 +43,76 @@ def write_state_log(path: str | Path, t: np.ndarray, APPL_RUN, IN_HOME, STOPPED)
 
 
 def read_state_log(path: str | Path) -> StateLog:
-    """Read a measured state log; raise DataError naming the line at fault."""
+    """Read a measured state log; raise DataError naming the file, line and column at fault.
+
+    Refused: a missing file or a folder, a file that is not UTF-8 text (binary,
+    NUL bytes), a wrong header, rows of the wrong width (e.g. a truncated last
+    line), times that are not finite numbers or do not strictly increase, bits
+    other than 0/1, fewer than 2 samples.
+    """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise DataError(f"{path}: state log not found")
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        if header is None or [h.strip() for h in header] != list(LOG_COLUMNS):
-            raise DataError(
-                f"{path}: line 1: header must be {','.join(LOG_COLUMNS)}, got {header!r}"
-            )
-        rows = []
-        for lineno, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != 4:
-                raise DataError(f"{path}: line {lineno}: expected 4 values, got {len(row)}")
-            try:
-                time = float(row[0])
-            except ValueError:
+    if not path.is_file():
+        raise DataError(f"{path}: is not a file (a state log is a CSV file)")
+    lineno = 1
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if header is None:
                 raise DataError(
-                    f"{path}: line {lineno}: time_s = {row[0]!r} is not a number"
-                ) from None
-            if not math.isfinite(time):
-                raise DataError(f"{path}: line {lineno}: time_s = {row[0]!r} must be finite")
-            bits = []
-            for name, cell in zip(LOG_COLUMNS[1:], row[1:], strict=True):
-                if cell.strip() not in ("0", "1"):
-                    raise DataError(f"{path}: line {lineno}: {name} = {cell!r}: must be 0 or 1")
-                bits.append(cell.strip() == "1")
-            if rows and time <= rows[-1][0]:
-                raise DataError(
-                    f"{path}: line {lineno}: time_s = {time!r} does not increase "
-                    f"(previous {rows[-1][0]!r})"
+                    f"{path}: the file is empty (expected the header {','.join(LOG_COLUMNS)})"
                 )
-            rows.append((time, *bits))
+            if [h.strip() for h in header] != list(LOG_COLUMNS):
+                shown = ",".join(header)[:120]
+                raise DataError(
+                    f"{path}: line 1: header must be {','.join(LOG_COLUMNS)}, got {shown!r}"
+                )
+            rows = []
+            for lineno, row in enumerate(reader, start=2):
+                rows.append(_parse_row(path, lineno, row, rows[-1][0] if rows else None))
+                if rows[-1] is None:
+                    rows.pop()
+    except UnicodeDecodeError as exc:
+        raise DataError(
+            f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); is it a binary file?"
+        ) from None
+    except csv.Error as exc:  # NUL bytes, an over-long field
+        raise DataError(f"{path}: line {lineno + 1}: not CSV ({exc})") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     if len(rows) < 2:
         raise DataError(f"{path}: needs at least 2 samples, got {len(rows)}")
     arr = np.array(rows, dtype=float)
     return StateLog(arr[:, 0], arr[:, 1] > 0, arr[:, 2] > 0, arr[:, 3] > 0)
+
+
+def _parse_row(path: Path, lineno: int, row: list[str], previous: float | None):
+    """(time, bits...) of one data row, None for a blank line; DataError naming the column."""
+    if not row or all(not c.strip() for c in row):
+        return None
+    if len(row) != len(LOG_COLUMNS):
+        raise DataError(
+            f"{path}: line {lineno}: expected {len(LOG_COLUMNS)} values "
+            f"({','.join(LOG_COLUMNS)}), got {len(row)}"
+        )
+    try:
+        time = float(row[0])
+    except ValueError:
+        raise DataError(
+            f"{path}: line {lineno}, column time_s: {row[0][:40]!r} is not a number"
+        ) from None
+    if not math.isfinite(time):
+        raise DataError(f"{path}: line {lineno}, column time_s: {row[0]!r} must be finite")
+    if previous is not None and time <= previous:
+        raise DataError(
+            f"{path}: line {lineno}, column time_s: {time!r} s does not increase "
+            f"(previous {previous!r} s); time must increase strictly"
+        )
+    bits = []
+    for name, cell in zip(LOG_COLUMNS[1:], row[1:], strict=True):
+        if cell.strip() not in ("0", "1"):
+            raise DataError(f"{path}: line {lineno}, column {name}: {cell[:40]!r}: must be 0 or 1")
+        bits.append(cell.strip() == "1")
+    return (time, *bits)

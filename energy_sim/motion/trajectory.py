@@ -165,9 +165,14 @@ def plan_ptp(
     inp.max_jerk = list(lim.j_max)
     inp.synchronization = ruckig.Synchronization.Time
     traj = ruckig.Trajectory(dofs)
-    result = ruckig.Ruckig(dofs).calculate(inp, traj)
+    try:
+        result = ruckig.Ruckig(dofs).calculate(inp, traj)
+    except (ValueError, RuntimeError) as exc:  # e.g. an error code outside ruckig.Result
+        raise TrajectoryError(f"move {name!r}: Ruckig failed ({exc})") from None
     if result not in _OK:
         raise TrajectoryError(f"move {name!r}: Ruckig failed with {result!r}")
+    if not (math.isfinite(traj.duration) and traj.duration >= 0):
+        raise TrajectoryError(f"move {name!r}: Ruckig returned a duration of {traj.duration!r} s")
     return _from_trajectory(name, q0, q1, traj)
 
 

@@ -93,6 +93,16 @@ def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
                 for T, (b, e) in r.signature.items()
             },
         }
+        if r.verification is not None:  # the β identity against a re-simulation
+            v = r.verification
+            robots[r.name]["verification"] = {
+                "strategy": v.strategy,
+                "beta": v.beta,
+                "T_b_s": v.T_b_s,
+                "identity_kJ": v.identity_J / 1e3,
+                "resimulated_kJ": v.resimulated_J / 1e3,
+                "rel_gap": v.rel_gap,
+            }
     return {
         "scenario": scenario_name,
         "kind": "welding_cell",

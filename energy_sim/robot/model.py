@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 
 from energy_sim.dynamics.inverse import InverseDynamics
+from energy_sim.exceptions import TrajectoryError
 from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, plan
 from energy_sim.robot.kr210 import axis_indices, build_kr210_model
 from energy_sim.robot.params import RobotParams
@@ -29,6 +30,24 @@ class RobotModel:
     def plan(self, program: ProgramSpec, home_override: float | None = None) -> ProgramPlan:
         """The program's moves planned within this robot's limits and joint ranges."""
         return plan(program, self.params.limits, self.ranges, home_override)
+
+    def check_motion(self, plan_: ProgramPlan, motion: Motion) -> None:
+        """Refuse a sampled motion that leaves a joint range (MuJoCo would add limit forces).
+
+        The planned poses are checked against the ranges before; this checks every
+        sample between them. Raises TrajectoryError naming the move and the axis.
+        """
+        lo, hi = self.ranges[:, 0], self.ranges[:, 1]
+        bad = (motion.q < lo - 1e-9) | (motion.q > hi + 1e-9)
+        if bad.any():
+            j, i = (int(x) for x in np.argwhere(bad)[0])
+            seg = plan_.segments[motion.segment[j]] if motion.segment[j] >= 0 else None
+            where = f"move {seg.name!r}" if seg is not None else "the hold at home"
+            raise TrajectoryError(
+                f"{where}: A{i + 1} reaches {np.degrees(motion.q[j, i]):.2f} deg at "
+                f"t = {motion.t[j]:.3f} s, outside its joint range "
+                f"[{np.degrees(lo[i]):.1f}, {np.degrees(hi[i]):.1f}] deg"
+            )
 
     @staticmethod
     def brake_hold_signal(plan_: ProgramPlan, motion: Motion) -> np.ndarray:

@@ -84,6 +84,7 @@ def run_program(
     p = robot.plan(program, home_override)
     check_samples(p, dt_s, hold_until_s, None, max_samples)
     motion = p.sample(dt_s, hold_until_s)
+    robot.check_motion(p, motion)
     split = robot.dynamics.split(motion.q, motion.qd, motion.qdd)
     loads = joint_loads(split, motion.qd, robot.params.friction)
     motor = motor_loads(loads, motion.qd, robot.gear)

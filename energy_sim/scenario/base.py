@@ -28,7 +28,9 @@ from energy_sim.exceptions import ScenarioError
 class StrictModel(BaseModel):
     """Immutable schema node that rejects unknown keys."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=False)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, arbitrary_types_allowed=False, allow_inf_nan=False
+    )
 
 
 #: Largest scenario file read [bytes]: scenarios are hand-written text (the bundled

@@ -56,6 +56,9 @@ def build_axis(scenario: Scenario, *, max_samples: int | None = DEFAULT_MAX_SAMP
     path = scenario.model_path(DEFAULT_AXIS_MODEL)
     with _at(scenario, "model"):
         axis = CartesianAxis(path, spec.axis)
+    with _at(scenario, "path_length_m"):
+        # The profiles run x = 0 -> L and back; the slide must hold the whole move.
+        axis.check_path(np.array([0.0, spec.path_length_m]))
     return AxisSetup(
         axis=axis,
         kinds=tuple(spec.profiles),

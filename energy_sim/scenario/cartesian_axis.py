@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
@@ -19,15 +19,15 @@ KindName = Literal["trapezoidal", "cycloidal", "ruckig"]
 class TestTReference(StrictModel):
     """A published Test T optimum to compare against."""
 
-    T_s: float = Field(gt=0)
-    E_J: float = Field(gt=0)
+    T_s: float = Field(gt=0, le=1e4)
+    E_J: float = Field(gt=0, le=1e9)
 
 
 class TestT1Reference(StrictModel):
     """A published Test t1 optimum to compare against."""
 
     t1_over_T: float = Field(gt=0, le=0.5)
-    E_J: float = Field(gt=0)
+    E_J: float = Field(gt=0, le=1e9)
 
 
 class AxisReference(StrictModel):
@@ -36,7 +36,9 @@ class AxisReference(StrictModel):
     label: str = "reference"
     test_T: dict[ProfileName, TestTReference] = Field(default_factory=dict)
     test_t1: dict[ProfileName, TestT1Reference] = Field(default_factory=dict)
-    reduction_T_pct: dict[ProfileName, float] = Field(default_factory=dict)
+    reduction_T_pct: dict[ProfileName, Annotated[float, Field(ge=-1e3, le=100)]] = Field(
+        default_factory=dict
+    )
 
 
 class CartesianAxisScenario(StrictModel):
@@ -47,7 +49,7 @@ class CartesianAxisScenario(StrictModel):
     description: str = ""
     model: str | None = None  # MJCF path, relative to the scenario file; None: bundled
     axis: AxisParams = AxisParams()
-    path_length_m: float = 0.25  # L, Carabin Sec. 4.1
+    path_length_m: float = Field(default=0.25, le=100.0)  # L, Carabin Sec. 4.1 [m]
     dt_s: float = 1e-3  # sample step of the simulated profiles
     profiles: tuple[KindName, ...] = ("trapezoidal", "cycloidal")
     # Limits of the ruckig profile; None: derived from the drive (AxisMotionLimits.from_drive)

@@ -43,7 +43,7 @@ class RobotProgramScenario(StrictModel):
     robot: RobotParams = RobotParams()
     program: ProgramSchema
     dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.motion.program)
-    hold_until_s: float | None = None  # wait at home until this time [s], e.g. the cycle end
+    hold_until_s: float | None = Field(default=None, le=1e6)  # wait at home until this time [s]
 
     @field_validator("dt_s")
     @classmethod

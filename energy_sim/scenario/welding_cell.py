@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -12,12 +12,15 @@ from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
 from energy_sim.scenario.robot_program import ProgramSchema
 
+#: A base coordinate [m]: within a kilometre of the cell's origin.
+Coord = Annotated[float, Field(ge=-1e3, le=1e3)]
+
 
 class CellRobotSpec(StrictModel):
     """One robot of the cell: where it stands, what it carries, what it runs."""
 
-    base_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    base_yaw_deg: float = 0.0
+    base_pos_m: tuple[Coord, Coord, Coord] = (0.0, 0.0, 0.0)
+    base_yaw_deg: float = Field(default=0.0, ge=-3600.0, le=3600.0)
     robot: RobotParams = RobotParams()
     program: ProgramSchema
 
@@ -48,8 +51,8 @@ class BrakeWearSpec(StrictModel):
     """Production time and the brake warranty limit (Meike IV-B, [33])."""
 
     production_hours_per_year: float = Field(default=5000.0, gt=0, le=8784)
-    warranty_cycles: float = Field(default=5e6, gt=0)
-    lifetime_years: float = Field(default=14.0, gt=0)
+    warranty_cycles: float = Field(default=5e6, gt=0, le=1e12)
+    lifetime_years: float = Field(default=14.0, gt=0, le=200)
 
 
 class WeldingCellScenario(StrictModel):
@@ -58,13 +61,13 @@ class WeldingCellScenario(StrictModel):
     kind: Literal["welding_cell"]
     name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
-    transfer_time_s: float = 6.0  # t_t: car body transfer between cells
+    transfer_time_s: float = Field(default=6.0, le=1e5)  # t_t: car body transfer [s]
     dt_s: float = 1e-3  # sample step of the moves [s]
     standstill_dt_s: float = 0.05  # step in standstills after 0.2 s at dt_s [s]
-    beta_grid_step: float = Field(default=0.02, gt=0, le=0.1)  # β grid; Brent refines to 1/100
+    beta_grid_step: float = Field(default=0.02, ge=0.001, le=0.1)  # β grid; Brent refines it
     workers: int = Field(default=1, ge=1, le=64)  # processes for the β searches (fork)
     brake_wear: BrakeWearSpec = BrakeWearSpec()
-    clearance_m: float | None = 0.30  # minimum distance between robots at program poses
+    clearance_m: float | None = Field(default=0.30, le=100.0)  # least distance between robots
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
     robots: dict[str, CellRobotSpec]
     #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
