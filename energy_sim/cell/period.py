@@ -41,6 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from energy_sim.cell.retime import retime_plan, retime_samples, with_standstill_durations
 from energy_sim.cell.timing import CellTiming, RobotTiming, brake_durations
 from energy_sim.drive import kernels
 from energy_sim.drive.brakes import effective_brake_delay
@@ -50,7 +51,7 @@ from energy_sim.drive.ledger import EnergyLedger, energy_ledger
 from energy_sim.dynamics.inverse import SplitTorques
 from energy_sim.dynamics.loads import JointLoads, at_override, joint_loads, motor_loads
 from energy_sim.exceptions import ParameterError
-from energy_sim.motion.program import Motion, ProgramSpec, standstill_nodes
+from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, standstill_nodes
 from energy_sim.motion.trajectory import check_override
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.model import RobotModel
@@ -160,16 +161,21 @@ class CellRobot:
         program: ProgramSpec,
         dt_s: float = 1e-3,
         standstill_dt_s: float | None = 0.05,
+        *,
+        _reference: tuple[RobotModel, ProgramPlan, Motion, SplitTorques] | None = None,
     ) -> None:
         self.name = name
-        self.robot = RobotModel(params)
         self.program = program
         self.dt_s = dt_s
         self.standstill_dt_s = standstill_dt_s
-        self.plan = self.robot.plan(program, home_override=1.0)
-        s = self.plan.sample(dt_s, standstill_dt_s=standstill_dt_s)
+        if _reference is None:
+            self.robot = RobotModel(params)
+            self.plan = self.robot.plan(program, home_override=1.0)
+            s = self.plan.sample(dt_s, standstill_dt_s=standstill_dt_s)
+            self.split = self.robot.dynamics.split(s.q, s.qd, s.qdd)
+        else:  # with_standstills: the compiled model and a re-timed reference
+            self.robot, self.plan, s, self.split = _reference
         self.motion = s
-        self.split = self.robot.dynamics.split(s.q, s.qd, s.qdd)
         tm = self.plan.timings()
         try:
             self.timing = RobotTiming(tm.t_c, tm.t_h)
@@ -197,6 +203,26 @@ class CellRobot:
     @property
     def params(self) -> RobotParams:
         return self.robot.params
+
+    def with_standstills(self, durations_s) -> CellRobot:
+        """This robot with its program's standstills lasting ``durations_s`` [s].
+
+        One duration per standstill step, in program order
+        (:func:`energy_sim.cell.retime.standstill_durations` gives the current
+        ones). Neither Ruckig nor MuJoCo runs again: the moves' samples and
+        split are reused and the standstills resampled
+        (:mod:`energy_sim.cell.retime`); the result equals a robot built from
+        the re-timed program to rounding. The compiled model is shared.
+        """
+        program = with_standstill_durations(self.program, durations_s)
+        plan = retime_plan(self.plan, program)
+        motion, split = retime_samples(
+            self.plan, self.motion, self.split, plan, self.dt_s, self.standstill_dt_s
+        )
+        ref = (self.robot, plan, motion, split)
+        return CellRobot(
+            self.name, self.params, program, self.dt_s, self.standstill_dt_s, _reference=ref
+        )
 
     # --- the period's timing ----------------------------------------------------------
 
