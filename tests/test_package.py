@@ -61,3 +61,19 @@ def test_models_ship_inside_the_package(repo_root):
     from energy_sim.paths import mjcf_dir
 
     assert mjcf_dir() == (repo_root / "mjcf").resolve()
+
+
+def test_bundled_scenarios_ship_inside_the_package(repo_root):
+    """energy_sim/bundled_scenarios (a link in the checkout) holds scenarios/ for the envs."""
+    from energy_sim.exceptions import ModelError
+    from energy_sim.paths import bundled_scenario, scenarios_dir
+
+    assert scenarios_dir() == (repo_root / "scenarios").resolve()
+    for name in ("welding_cell.yaml", "cartesian_axis.yaml", "kr210_spot_welding.yaml"):
+        assert bundled_scenario(name) == (repo_root / "scenarios" / name).resolve()
+    meta = tomllib.loads((repo_root / "pyproject.toml").read_text())
+    assert meta["tool"]["setuptools"]["package-data"]["energy_sim.bundled_scenarios"] == ["*.yaml"]
+    import pytest
+
+    with pytest.raises(ModelError, match=r"nope.yaml: bundled scenario not found; available: "):
+        bundled_scenario("nope.yaml")
