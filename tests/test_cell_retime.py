@@ -51,7 +51,7 @@ def test_retimed_samples_and_split_equal_a_fresh_build(retimed):
 
 @pytest.mark.parametrize(("beta", "T_b"), [(1.0, 20.0), (0.3, 5.0), (0.05, 0.1), (0.6, 0.1)])
 def test_retimed_periods_equal_a_fresh_build(cell, retimed, beta, T_b):
-    robot, fast, fresh, _ = retimed
+    _, fast, fresh, _ = retimed
     robots_fast, robots_fresh = list(cell.robots), list(cell.robots)
     robots_fast[1], robots_fresh[1] = fast, fresh
     a = Cell(robots_fast, cell.timing.t_t_s).period(1, beta, T_b)
