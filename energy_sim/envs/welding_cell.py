@@ -1,0 +1,406 @@
+"""``energy_sim/WeldingCell-v0``: the Meike welding cell as a Gymnasium environment.
+
+One step is one production cycle of the cell: the agent sets each robot's
+override ratio β of the move home (and, optionally, its brake release delay
+T_b); the cell's energy over the cycle is the cell study's
+(:meth:`energy_sim.cell.period.CellRobot.energy`, Meike (2), (42)-(50)).
+Design notes: docs/envs.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from energy_sim.cell.period import Cell
+from energy_sim.cell.retime import standstill_durations
+from energy_sim.cell.study import CellSetup
+from energy_sim.drive.brakes import T_MIN_S
+from energy_sim.drive.ledger import EnergyLedger
+from energy_sim.envs.spaces import ActionMap, check_number, check_range, exact_parts
+from energy_sim.envs.variability import ProductionVariability
+from energy_sim.exceptions import ParameterError
+from energy_sim.paths import bundled_scenario
+from energy_sim.scenario import Scenario, build_cell, load_scenario
+
+#: Observation columns, one row per robot (units in the names; energies in kJ).
+OBS_COLUMNS = ("t_c_s", "t_h_s", "t_ah_s", "usage", "beta_min", "t_t_s", "E_last_kJ")
+#: Per-robot reward parts: the phases of one period (:class:`energy_sim.cell.period.PeriodParts`).
+ROBOT_PARTS = ("program", "move_home", "hold", "brakes_closed")
+DEFAULT_SCENARIO = "welding_cell.yaml"
+#: Meike's shorter brake delay of O2/O5 [s], the default fixed T_b.
+DEFAULT_BRAKE_DELAY_S = 5.0
+#: β of the action's ends: 0.02 (the lowest point of the cell study's signatures) to 1.
+BETA_RANGE = (0.02, 1.0)
+#: T_b of the action's ends [s]: the controller minimum (Meike IV-B) to 30 s (longer than
+#: any wait at home of the bundled cell, 28.7 s: the brakes never close).
+BRAKE_DELAY_RANGE_S = (T_MIN_S, 30.0)
+#: Built cells kept per process (keyed by scenario file and content).
+_CACHE_SIZE = 4
+_SETUPS: OrderedDict[tuple[str, str], CellSetup] = OrderedDict()
+_LEDGER_FIELDS = tuple(f.name for f in dataclasses.fields(EnergyLedger))
+
+
+def cell_setup(scenario: str | os.PathLike | Scenario | CellSetup | Cell | None) -> CellSetup:
+    """The :class:`CellSetup` of ``scenario`` (None: the bundled welding cell).
+
+    Scenario files are built once per process and content (Ruckig plans, MuJoCo
+    splits): environments made from the same file share the built cell, which
+    they only read.
+    """
+    if scenario is None:
+        scenario = bundled_scenario(DEFAULT_SCENARIO)
+    if isinstance(scenario, CellSetup):
+        return scenario
+    if isinstance(scenario, Cell):
+        return CellSetup(scenario)
+    if isinstance(scenario, Scenario):
+        return build_cell(scenario)
+    if not isinstance(scenario, str | os.PathLike):
+        raise ParameterError(
+            f"scenario = {scenario!r}: must be the path of a welding_cell scenario, a Scenario, "
+            "a CellSetup, a Cell or None (the bundled cell)"
+        )
+    path = Path(scenario)
+    try:
+        key = (str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest())
+    except OSError:
+        return build_cell(load_scenario(path))  # raises ScenarioError naming the file
+    if key not in _SETUPS:
+        _SETUPS[key] = build_cell(load_scenario(path))
+        while len(_SETUPS) > _CACHE_SIZE:
+            _SETUPS.popitem(last=False)
+    _SETUPS.move_to_end(key)
+    return _SETUPS[key]
+
+
+class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Choose each robot's override ratio β (and brake delay T_b) for the next production cycle.
+
+    ## Description
+
+    The four-robot body-shop cell of Meike et al. (2014), Sec. IV, built from a
+    ``welding_cell`` scenario. Each robot runs its program, whose last move —
+    home — runs at override ratio β (t_s = t_h/β, Meike (47)); it then waits at
+    home with the brakes open for T_b and closed for the rest of the cycle
+    (Meike (49)-(50)). A slower move home draws less dynamic power but holds
+    the arm longer; closing the brakes early saves the holding power. One step
+    is one cycle, evaluated as the cell study does (the periodic steady state
+    of the cycle's timing), so the reward equals the cell study's energy for
+    the same β and T_b.
+
+    ## Action Space
+
+    ``Box(-1, 1, (n,), float32)`` with n robots (scenario order), mapped
+    affinely onto β ∈ ``beta_range`` (default [0.02, 1]): β = lo + (a + 1)/2 ·
+    (hi − lo). With ``brake_delay="action"`` the Box is ``(2n,)``: β of every
+    robot, then T_b [s] of every robot, mapped onto ``brake_delay_range_s``
+    (default [0.1, 30] s; the brake rule raises T_b below the controller's
+    0.1 s to 0.1 s). β below a robot's β_min is allowed and costs what the
+    model says: the robot arrives late and waits only t_t (Meike (50)), and the
+    cycle is late (see Rewards). ``invalid_action="clip"`` (default) puts ±inf
+    and values outside [-1, 1] on the nearest bound and NaN on +1 (full speed,
+    brakes held longest), and flags it in ``info["action_clipped"]``;
+    ``"raise"`` rejects them with ``ParameterError``. :meth:`action_for` gives
+    the action of physical values; ``info["beta"]``, ``info["T_b_s"]`` the
+    values applied.
+
+    ## Observation Space
+
+    ``Box(0, high, (n, 7), float32)``, one row per robot, columns
+    :data:`OBS_COLUMNS`: program duration t_c [s], move home t_h [s] (β = 1),
+    available time t_ah = t_gc − t_c + t_h [s] (Meike (44)), usage t_c/t_gc,
+    β_min = t_h/t_ah (45), transfer time t_t [s], and the robot's energy in
+    the last cycle [kJ] (0 after a reset). The timing is that of the coming
+    cycle (it changes only with ``variability``). ``high`` is finite: the
+    largest timing the variability allows, and for the energy twice that of
+    the longest cycle in the action range (energies are clipped to it).
+
+    ## Rewards
+
+    Minus the cell's energy drawn from the grid over the cycle, in kJ:
+    −Σ_k E_k/1000 (Meike (42)). ``info["reward_parts_kJ"]`` splits it per
+    robot into the phases of :data:`ROBOT_PARTS` — the unchanged program, the
+    move home, waiting with the brakes open, waiting with them closed — each
+    an array (n,), plus ``"late_penalty"`` (a float): −``late_penalty_kJ_per_s``
+    × the cycle's lateness [s] (0 by default). The parts are multiples of
+    2⁻³⁰ kJ, so that they sum to the reward exactly in any order; the reward
+    equals the cell study's energy to ~1e-13 relative. A cycle is late when a
+    robot's β < β_min: ``info["cycle_time_s"]`` (the longest robot period)
+    exceeds ``info["nominal_cycle_time_s"]`` = t_gc + t_t and
+    ``info["cycle_time_violation"]`` is True. As in the cell study, only the
+    late robot's own longer period is charged, not the other robots' longer
+    wait. ``info`` also carries each robot's ``energy_kJ``, ``ledger_J`` (the
+    energy ledger by destination, J, one array (n,) per field), ``period_s``,
+    ``late``, ``brake_cycles``, and ``cell_energy_kJ``, ``t_gc_s``, ``t_t_s``.
+
+    ## Starting State
+
+    The scenario's nominal timing, or with ``variability`` a timing drawn
+    from ``np_random`` (seeded by ``reset(seed=...)``); last energies 0.
+
+    ## Episode End
+
+    Truncation after ``max_episode_steps`` cycles (600 by registration: one
+    8 h shift). Termination only with ``terminate_on_violation=True``, on a
+    late cycle.
+
+    ## Arguments
+
+    * ``scenario``: path of a ``welding_cell`` scenario (default the bundled
+      ``scenarios/welding_cell.yaml``), a loaded ``Scenario``, a ``CellSetup``
+      or a ``Cell``.
+    * ``brake_delay``: T_b [s] of every robot (default 5 s, Meike O2/O5) or
+      ``"action"``.
+    * ``beta_range``, ``brake_delay_range_s``: the action's physical ranges.
+    * ``terminate_on_violation``: end the episode on a late cycle.
+    * ``late_penalty_kJ_per_s``: reward penalty per second of lateness.
+    * ``variability``: :class:`~energy_sim.envs.variability.ProductionVariability`
+      or a mapping of its fields (random standstill durations and transfer
+      time, per episode or per cycle); off by default.
+    * ``invalid_action``: ``"clip"`` or ``"raise"`` (Action Space).
+    * ``render_mode``: None only (nothing to render).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": []}  # noqa: RUF012  (Gymnasium's class attribute)
+
+    def __init__(
+        self,
+        scenario: str | os.PathLike | Scenario | CellSetup | Cell | None = None,
+        *,
+        brake_delay: float | Literal["action"] = DEFAULT_BRAKE_DELAY_S,
+        beta_range: tuple[float, float] = BETA_RANGE,
+        brake_delay_range_s: tuple[float, float] = BRAKE_DELAY_RANGE_S,
+        terminate_on_violation: bool = False,
+        late_penalty_kJ_per_s: float = 0.0,
+        variability: ProductionVariability | dict | None = None,
+        invalid_action: Literal["clip", "raise"] = "clip",
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None:
+            raise ParameterError(
+                f"render_mode = {render_mode!r}: WeldingCell-v0 renders nothing; use None"
+            )
+        self.render_mode = None
+        beta_lo, beta_hi = check_range("beta_range", beta_range, 0.0, 1.0)
+        if beta_lo <= 0.0:
+            raise ParameterError(f"beta_range = {list(beta_range)!r}: the low end must be > 0")
+        T_lo, T_hi = check_range("brake_delay_range_s", brake_delay_range_s, 0.0, 3600.0, "s")
+        self.brake_action = brake_delay == "action"
+        if not self.brake_action:
+            if isinstance(brake_delay, str):
+                raise ParameterError(
+                    f"brake_delay = {brake_delay!r}: must be a delay in s or 'action'"
+                )
+            brake_delay = check_number("brake_delay", brake_delay, 0.0, "s")
+        self.brake_delay = brake_delay
+        if not isinstance(terminate_on_violation, bool):
+            raise ParameterError(
+                f"terminate_on_violation = {terminate_on_violation!r}: must be True or False"
+            )
+        self.terminate_on_violation = terminate_on_violation
+        self.late_penalty_kJ_per_s = check_number(
+            "late_penalty_kJ_per_s", late_penalty_kJ_per_s, 0.0, "kJ/s"
+        )
+        self.variability = ProductionVariability.from_value(variability)
+
+        self.base_cell = cell_setup(scenario).cell
+        robots = self.base_cell.robots
+        n = len(robots)
+        self.n_robots = n
+        self.robot_names = tuple(r.name for r in robots)
+        names = [f"beta[{r}]" for r in self.robot_names]
+        lo, hi = [beta_lo] * n, [beta_hi] * n
+        if self.brake_action:
+            names += [f"T_b_s[{r}]" for r in self.robot_names]
+            lo, hi = lo + [T_lo] * n, hi + [T_hi] * n
+        self._actions = ActionMap(lo, hi, names, invalid_action)
+        self.action_space = self._actions.space
+        self._T_b = None if self.brake_action else np.full(n, float(brake_delay))
+        # nominal standstills, and which of them the variability scales (process ones)
+        self._durations = [np.array(standstill_durations(r.program)) for r in robots]
+        self._process = [
+            np.array([s.kind == "process" for s in r.program.steps if s.type == "standstill"])
+            for r in robots
+        ]
+        self._obs_high = self._observation_high(beta_lo, T_hi)
+        self.observation_space = spaces.Box(
+            np.zeros((n, len(OBS_COLUMNS)), dtype=np.float32), self._obs_high, dtype=np.float32
+        )
+        self._cell: Cell | None = None
+        self._timing_obs = np.zeros((n, len(OBS_COLUMNS) - 1))
+        self._last_kJ = np.zeros(n)
+
+    # --- public helpers ---------------------------------------------------------------
+
+    @property
+    def cell(self) -> Cell:
+        """The cell of the coming cycle (its timing drawn by the variability)."""
+        if self._cell is None:
+            raise gym.error.ResetNeeded("call reset() first")
+        return self._cell
+
+    def action_for(self, beta, T_b_s=None) -> np.ndarray:
+        """The normalised action (float64) that applies ``beta`` (n,) and, with
+        ``brake_delay="action"``, ``T_b_s`` (n,) [s]; decoding it gives them to rounding."""
+        b = np.broadcast_to(np.asarray(beta, dtype=float), (self.n_robots,))
+        if self.brake_action:
+            if T_b_s is None:
+                raise ParameterError("T_b_s = None: brake_delay='action' needs T_b_s per robot")
+            T = np.broadcast_to(np.asarray(T_b_s, dtype=float), (self.n_robots,))
+            return self._actions.encode(np.concatenate([b, T]))
+        if T_b_s is not None:
+            raise ParameterError(
+                f"T_b_s = {T_b_s!r}: the brake delay is fixed at {self.brake_delay!r} s"
+            )
+        return self._actions.encode(b)
+
+    # --- Gymnasium API ----------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise ParameterError(f"options = {options!r}: WeldingCell-v0 takes no reset options")
+        if self._cell is None or self.variability.enabled:
+            self._set_cell(self._draw_cell())
+        self._last_kJ = np.zeros(self.n_robots)
+        tm = self._cell.timing
+        info = {
+            "t_gc_s": tm.t_gc_s,
+            "t_t_s": tm.t_t_s,
+            "nominal_cycle_time_s": tm.t_gc_s + tm.t_t_s,
+        }
+        return self._observe(), info
+
+    def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        cell = self.cell
+        x, clipped = self._actions.decode(action)
+        n = self.n_robots
+        beta = x[:n]
+        T_b = x[n:] if self.brake_action else self._T_b.copy()
+        tm = cell.timing
+        runs = [r.energy(float(beta[k]), float(T_b[k]), tm) for k, r in enumerate(cell.robots)]
+        parts = exact_parts(np.array([r.parts for r in runs]) / -1000.0)  # (n, 4) kJ
+        period = np.array([r.period_s for r in runs])
+        late = np.array([r.forbidden for r in runs])
+        nominal = tm.t_gc_s + tm.t_t_s
+        excess = float(np.max(period[late]) - nominal) if late.any() else 0.0
+        penalty = float(exact_parts(-self.late_penalty_kJ_per_s * excess))
+        energy = -parts.sum(axis=1)  # exact (multiples of 2^-30)
+        reward = float(parts.sum() + penalty)
+        violation = bool(late.any())
+        info = {
+            "beta": beta.copy(),
+            "T_b_s": T_b.copy(),
+            "action_clipped": clipped,
+            "reward_parts_kJ": {
+                **{p: parts[:, j].copy() for j, p in enumerate(ROBOT_PARTS)},
+                "late_penalty": penalty,
+            },
+            "energy_kJ": energy,
+            "cell_energy_kJ": float(energy.sum()),
+            "ledger_J": {f: np.array([getattr(r.ledger, f) for r in runs]) for f in _LEDGER_FIELDS},
+            "period_s": period,
+            "late": late,
+            "brake_cycles": np.array([r.brake_cycles for r in runs]),
+            "cycle_time_s": float(period.max()) if violation else nominal,
+            "nominal_cycle_time_s": nominal,
+            "cycle_time_excess_s": excess,
+            "cycle_time_violation": violation,
+            "t_gc_s": tm.t_gc_s,
+            "t_t_s": tm.t_t_s,
+        }
+        self._last_kJ = energy
+        if self.variability.enabled and self.variability.resample == "cycle":
+            self._set_cell(self._draw_cell())
+        terminated = bool(violation and self.terminate_on_violation)
+        return self._observe(), reward, terminated, False, info
+
+    # --- internals --------------------------------------------------------------------
+
+    def _draw_cell(self) -> Cell:
+        """The cell of the next cycle (or episode): the nominal one, or a drawn timing."""
+        v, base = self.variability, self.base_cell
+        if not v.enabled:
+            return base
+        rng = self.np_random
+        robots = base.robots
+        if v.scales_standstills:
+            factors = v.draw_factors(rng, [int(m.sum()) for m in self._process])
+            robots = []
+            for r, d, m, f in zip(
+                base.robots, self._durations, self._process, factors, strict=True
+            ):
+                durations = d.copy()
+                durations[m] = d[m] * f
+                robots.append(r.with_standstills(durations))
+        t_t = base.timing.t_t_s if v.transfer_time_s is None else v.draw_transfer_time(rng)
+        return Cell(list(robots), t_t)
+
+    def _set_cell(self, cell: Cell) -> None:
+        tm = cell.timing
+        self._cell = cell
+        self._timing_obs = np.column_stack(
+            [
+                [r.t_c_s for r in tm.robots],
+                [r.t_h_s for r in tm.robots],
+                tm.t_ah_s,
+                tm.usage,
+                tm.beta_min,
+                np.full(self.n_robots, tm.t_t_s),
+            ]
+        )
+
+    def _observe(self) -> np.ndarray:
+        obs = np.column_stack([self._timing_obs, self._last_kJ]).astype(np.float32)
+        return np.minimum(obs, self._obs_high)
+
+    def _observation_high(self, beta_lo: float, T_hi: float) -> np.ndarray:
+        """Finite upper bounds of the observation (n, 7): the variability's extremes."""
+        v, tm = self.variability, self.base_cell.timing
+        lo_s, hi_s = v.standstill_scale
+        extra = np.array(
+            [float(np.sum(d[m])) for d, m in zip(self._durations, self._process, strict=True)]
+        )
+        t_c = np.array([r.t_c_s for r in tm.robots])
+        t_h = np.array([r.t_h_s for r in tm.robots])
+        t_c_max = t_c + max(hi_s - 1.0, 0.0) * extra
+        t_c_min = t_c - max(1.0 - lo_s, 0.0) * extra
+        t_gc_max = float(t_c_max.max())
+        t_t, t_t_max = tm.t_t_s, tm.t_t_s if v.transfer_time_s is None else v.transfer_time_s[1]
+        T_b = T_hi if self.brake_action else float(self.brake_delay)
+        # energy: the longest period of each robot (β at the low end), stretched to the
+        # longest timing the variability allows, times two
+        worst = []
+        for k, r in enumerate(self.base_cell.robots):
+            E = r.energy(beta_lo, T_b, tm).E_J / 1000.0
+            t_o = t_c[k] - t_h[k]
+            nominal = max(t_o + t_h[k] / beta_lo + t_t, tm.t_gc_s + t_t)
+            longest = max(t_c_max[k] - t_h[k] + t_h[k] / beta_lo + t_t_max, t_gc_max + t_t_max)
+            worst.append(2.0 * E * longest / nominal)
+        high = np.column_stack(
+            [
+                t_c_max,
+                t_h,
+                t_gc_max - t_c_min + t_h,
+                np.ones(self.n_robots),
+                np.ones(self.n_robots),
+                np.full(self.n_robots, max(t_t_max, 1.0)),
+                np.full(self.n_robots, max(worst)),
+            ]
+        )
+        return (high * (1.0 + 1e-6) + 1e-6).astype(np.float32)
