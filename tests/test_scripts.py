@@ -38,3 +38,36 @@ def test_state_log_timings(repo_root, tmp_path, capsys):
     bad.write_text("time,APPL_RUN\n")
     assert tool.main([str(bad)]) == 2
     assert "header must be time_s,APPL_RUN,IN_HOME,STOPPED" in capsys.readouterr().err
+
+
+def test_random_policy_baseline(repo_root, capsys):
+    tool = load_script(repo_root, "random_policy")
+    assert tool.main(["--steps", "5", "--seed", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "WeldingCell-v0, random beta (T_b = 5 s), 5 cycles, seed 1" in out
+    assert "cell study: O1 252.754 kJ, O5 240.910 kJ" in out
+    assert tool.main(["--env", "axis", "--steps", "5"]) == 0
+    assert (
+        "CartesianAxis-v0 (trapezoidal), random (T, t1/T), 5 round trips" in capsys.readouterr().out
+    )
+
+
+def test_bench_env_prints_rates_and_verdicts(repo_root, capsys):
+    tool = load_script(repo_root, "bench_env")
+    assert tool.main(["--steps", "10", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    for case in ("WeldingCell-v0, beta (T_b = 5 s)", "variability per cycle", "closed form"):
+        assert case in out
+    assert "target 1000" in out and "target 5000" in out and "env overhead" in out
+
+
+def test_optimiser_reaches_o5_within_one_percent_in_60_cycles(repo_root, tmp_path, capsys):
+    pytest.importorskip("optuna")
+    tool = load_script(repo_root, "optimise_env")
+    png = tmp_path / "curve.png"
+    assert tool.main(["--cycles", "60", "--seed", "0", "--png", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "joint: within 1 % of O5 after" in out
+    best = float(out.strip().splitlines()[-3].split()[2])  # the 60th cycle's best so far
+    assert best <= 240.910 * 1.01
+    assert png.stat().st_size > 10_000

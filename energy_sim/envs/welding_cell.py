@@ -198,6 +198,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         if beta_lo <= 0.0:
             raise ParameterError(f"beta_range = {list(beta_range)!r}: the low end must be > 0")
         T_lo, T_hi = check_range("brake_delay_range_s", brake_delay_range_s, 0.0, 3600.0, "s")
+        self.beta_range, self.brake_delay_range_s = (beta_lo, beta_hi), (T_lo, T_hi)
         self.brake_action = brake_delay == "action"
         if not self.brake_action:
             if isinstance(brake_delay, str):

@@ -1,0 +1,119 @@
+"""Speed of the Gymnasium environments: env steps per second (issue 11 targets).
+
+Targets: WeldingCell-v0 >= 1000 steps/s (goal >= 2000), CartesianAxis-v0 >= 5000.
+Each case steps a random policy (a seeded action sequence drawn beforehand) and
+reports the median rate of ``--repeats`` runs. Beside the cell env it times the
+four bare ``CellRobot.energy`` calls of one cycle, so that the env's own
+overhead is the ratio of the two. The machine is shared: figures vary between
+runs; the script prints them and its verdicts and asserts nothing.
+
+    python scripts/bench_env.py [--steps 1000] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import energy_sim.envs  # noqa: F401  (registers the ids)
+
+CELL_TARGET, CELL_GOAL, AXIS_TARGET = 1000.0, 2000.0, 5000.0
+
+
+def rate(env, steps: int, repeats: int, seed: int = 0, new_draws: bool = False) -> float:
+    """Median env steps per second over ``repeats`` runs of ``steps`` random steps.
+
+    ``new_draws``: reset each run with another seed, so that the variability
+    draws new timings (nothing cached from an earlier run).
+    """
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
+    env.reset(seed=seed)
+    env.step(actions[0])  # warm-up: compiled kernels, the timing's cache
+    out = []
+    for i in range(repeats):
+        env.reset(seed=seed + 1 + i if new_draws else seed)
+        t = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        out.append(steps / (time.perf_counter() - t))
+    return float(np.median(out))
+
+
+def bare_cell_rate(env, steps: int, repeats: int, seed: int = 0) -> float:
+    """Cycles per second of the physics alone: n CellRobot.energy calls per cycle."""
+    rng = np.random.default_rng(seed)
+    betas = rng.uniform(0.02, 1.0, (steps, env.n_robots))
+    cell = env.base_cell
+    tm, robots = cell.timing, cell.robots
+    out = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for b in betas:
+            for k, r in enumerate(robots):
+                r.energy(float(b[k]), 5.0, tm)
+        out.append(steps / (time.perf_counter() - t))
+    return float(np.median(out))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args(argv)
+    steps, rep = max(args.steps, 1), max(args.repeats, 1)
+    cell = gym.make("energy_sim/WeldingCell-v0").unwrapped
+    bare = bare_cell_rate(cell, steps, rep)
+    cases = [
+        ("WeldingCell-v0, beta (T_b = 5 s)", cell, steps, CELL_TARGET),
+        (
+            "WeldingCell-v0, beta and T_b",
+            gym.make("energy_sim/WeldingCell-v0", brake_delay="action").unwrapped,
+            steps,
+            CELL_TARGET,
+        ),
+    ]
+    print(f"{'case':58s} {'steps/s':>10s}  verdict")
+    results = {}
+    for name, env, n, target in cases:
+        results[name] = r = rate(env, n, rep)
+        verdict = (
+            "goal met" if r >= CELL_GOAL else ("target met" if r >= target else "BELOW target")
+        )
+        print(f"{name:58s} {r:10.0f}  {verdict} (target {target:.0f}, goal {CELL_GOAL:.0f})")
+    r_env = results["WeldingCell-v0, beta (T_b = 5 s)"]
+    print(
+        f"{'  physics alone: 4 CellRobot.energy per cycle':58s} {bare:10.0f}  "
+        f"env overhead {100 * (bare / r_env - 1):.0f} % of the physics"
+    )
+    few = max(steps // 50, 5)  # per-cycle re-timing is slow: fewer steps
+    for name, v in (
+        ("WeldingCell-v0, variability per episode (t_t, standstills)", "episode"),
+        ("WeldingCell-v0, variability per cycle (t_t only)", "cycle-tt"),
+        ("WeldingCell-v0, variability per cycle (t_t, standstills)", "cycle"),
+    ):
+        kw = {"transfer_time_s": (4.0, 8.0), "resample": "cycle" if v != "episode" else "episode"}
+        if v != "cycle-tt":
+            kw["standstill_scale"] = (0.8, 1.25)
+        env = gym.make("energy_sim/WeldingCell-v0", variability=kw).unwrapped
+        n = few if v == "cycle" else steps
+        r = rate(env, n, rep, new_draws=True)
+        print(f"{name:58s} {r:10.0f}  (informative; off by default)")
+    for name, kw, n in (
+        ("CartesianAxis-v0, closed form", {}, 5 * steps),
+        ("CartesianAxis-v0, MuJoCo simulation", {"energy_model": "simulation"}, few),
+    ):
+        env = gym.make("energy_sim/CartesianAxis-v0", **kw).unwrapped
+        r = rate(env, n, rep)
+        verdict = (
+            ("target met" if r >= AXIS_TARGET else "BELOW target") if not kw else "informative"
+        )
+        print(f"{name:58s} {r:10.0f}  {verdict} (target {AXIS_TARGET:.0f})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
