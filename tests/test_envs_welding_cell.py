@@ -337,3 +337,14 @@ def test_importing_registers_without_importing_the_environments():
         "energy_sim.envs.welding_cell:WeldingCellEnv",
         "energy_sim.envs.cartesian_axis:CartesianAxisEnv",
     ]
+
+
+def test_the_readme_example_runs(repo_root, capsys):
+    import re
+
+    readme = (repo_root / "README.md").read_text(encoding="utf-8")
+    section = readme[readme.index("## Gymnasium environments") :]
+    code = re.search(r"```python\n(.+?)```", section, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 10 and all(line.startswith("[") for line in lines)
