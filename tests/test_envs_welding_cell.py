@@ -184,6 +184,14 @@ def test_invalid_actions_are_rejected_when_asked():
         env.step(np.zeros(3))
 
 
+def test_a_fixed_brake_delay_of_inf_never_closes_the_brakes():
+    env = make(brake_delay=math.inf)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(4))
+    assert info["brake_cycles"].tolist() == [0, 0, 0, 0]
+    assert info["reward_parts_kJ"]["brakes_closed"].tolist() == [0.0] * 4
+
+
 def test_brake_delays_below_the_controller_minimum_are_raised_to_it():
     env = make(brake_delay="action", brake_delay_range_s=(0.0, 30.0))
     env.reset(seed=0)

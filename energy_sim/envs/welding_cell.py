@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
 import os
 from collections import OrderedDict
 from pathlib import Path
@@ -158,8 +159,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``scenario``: path of a ``welding_cell`` scenario (default the bundled
       ``scenarios/welding_cell.yaml``), a loaded ``Scenario``, a ``CellSetup``
       or a ``Cell``.
-    * ``brake_delay``: T_b [s] of every robot (default 5 s, Meike O2/O5) or
-      ``"action"``.
+    * ``brake_delay``: T_b [s] of every robot (default 5 s, Meike O2/O5; ``inf``:
+      the brakes never close) or ``"action"``.
     * ``beta_range``, ``brake_delay_range_s``: the action's physical ranges.
     * ``terminate_on_violation``: end the episode on a late cycle.
     * ``late_penalty_kJ_per_s``: reward penalty per second of lateness.
@@ -205,7 +206,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                 raise ParameterError(
                     f"brake_delay = {brake_delay!r}: must be a delay in s or 'action'"
                 )
-            brake_delay = check_number("brake_delay", brake_delay, 0.0, "s")
+            if brake_delay != math.inf:  # inf: the brakes never close
+                brake_delay = check_number("brake_delay", brake_delay, 0.0, "s")
         self.brake_delay = brake_delay
         if not isinstance(terminate_on_violation, bool):
             raise ParameterError(
