@@ -43,20 +43,34 @@ def rate(env, steps: int, repeats: int, seed: int = 0, new_draws: bool = False) 
     return float(np.median(out))
 
 
-def bare_cell_rate(env, steps: int, repeats: int, seed: int = 0) -> float:
-    """Cycles per second of the physics alone: n CellRobot.energy calls per cycle."""
+def paired_cell_rates(env, steps: int, repeats: int, seed: int = 0) -> tuple[float, float, float]:
+    """Env steps/s, bare cycles/s (n CellRobot.energy calls) and their ratio, interleaved.
+
+    The same β per cycle for both (uniform over the action range, T_b = 5 s);
+    each repeat times the env, then the bare calls, so that both see the same
+    load; the medians over the repeats are returned.
+    """
     rng = np.random.default_rng(seed)
-    betas = rng.uniform(0.02, 1.0, (steps, env.n_robots))
+    actions = rng.uniform(-1, 1, (steps, env.n_robots)).astype(np.float32)
+    betas = np.array([env._actions.decode(a)[0] for a in actions])  # the βs the env applies
     cell = env.base_cell
     tm, robots = cell.timing, cell.robots
-    out = []
+    env.reset(seed=seed)
+    env.step(actions[0])
+    env_rates, bare_rates = [], []
     for _ in range(repeats):
+        env.reset(seed=seed)
+        t = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        env_rates.append(steps / (time.perf_counter() - t))
         t = time.perf_counter()
         for b in betas:
             for k, r in enumerate(robots):
                 r.energy(float(b[k]), 5.0, tm)
-        out.append(steps / (time.perf_counter() - t))
-    return float(np.median(out))
+        bare_rates.append(steps / (time.perf_counter() - t))
+    ratio = float(np.median(np.array(bare_rates) / np.array(env_rates)))
+    return float(np.median(env_rates)), float(np.median(bare_rates)), ratio
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,29 +80,23 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     steps, rep = max(args.steps, 1), max(args.repeats, 1)
     cell = gym.make("energy_sim/WeldingCell-v0").unwrapped
-    bare = bare_cell_rate(cell, steps, rep)
-    cases = [
-        ("WeldingCell-v0, beta (T_b = 5 s)", cell, steps, CELL_TARGET),
-        (
-            "WeldingCell-v0, beta and T_b",
-            gym.make("energy_sim/WeldingCell-v0", brake_delay="action").unwrapped,
-            steps,
-            CELL_TARGET,
-        ),
-    ]
+    r_env, bare, ratio = paired_cell_rates(cell, steps, rep)
     print(f"{'case':58s} {'steps/s':>10s}  verdict")
-    results = {}
-    for name, env, n, target in cases:
-        results[name] = r = rate(env, n, rep)
-        verdict = (
-            "goal met" if r >= CELL_GOAL else ("target met" if r >= target else "BELOW target")
+
+    def verdict(r: float) -> str:
+        met = (
+            "goal met" if r >= CELL_GOAL else ("target met" if r >= CELL_TARGET else "BELOW target")
         )
-        print(f"{name:58s} {r:10.0f}  {verdict} (target {target:.0f}, goal {CELL_GOAL:.0f})")
-    r_env = results["WeldingCell-v0, beta (T_b = 5 s)"]
+        return f"{met} (target {CELL_TARGET:.0f}, goal {CELL_GOAL:.0f})"
+
+    print(f"{'WeldingCell-v0, beta (T_b = 5 s)':58s} {r_env:10.0f}  {verdict(r_env)}")
     print(
         f"{'  physics alone: 4 CellRobot.energy per cycle':58s} {bare:10.0f}  "
-        f"env overhead {100 * (bare / r_env - 1):.0f} % of the physics"
+        f"env overhead {100 * (ratio - 1):.0f} % of the physics (paired runs)"
     )
+    brake = gym.make("energy_sim/WeldingCell-v0", brake_delay="action").unwrapped
+    r = rate(brake, steps, rep)
+    print(f"{'WeldingCell-v0, beta and T_b':58s} {r:10.0f}  {verdict(r)}")
     few = max(steps // 50, 5)  # per-cycle re-timing is slow: fewer steps
     for name, v in (
         ("WeldingCell-v0, variability per episode (t_t, standstills)", "episode"),

@@ -237,7 +237,7 @@ class CartesianAxisEnv(gym.Env[np.ndarray, np.ndarray]):
         trip = 2.0 * T
         bound = self.max_round_trip_s
         excess = trip - bound if bound is not None and trip > bound * (1 + 1e-12) else 0.0
-        parts = exact_parts([-out_J, -back_J, -self.late_penalty_J_per_s * excess])
+        parts = exact_parts([-out_J, -back_J, -self.late_penalty_J_per_s * excess]) + 0.0
         reward = float(parts.sum())
         prof = PtpProfile(self.profile, L, T, r * T, r * T)
         (w_out, tau_out), (w_back, tau_back) = (motor_peaks(prof, self.params, s) for s in (1, -1))

@@ -133,7 +133,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     move home, waiting with the brakes open, waiting with them closed — each
     an array (n,), plus ``"late_penalty"`` (a float): −``late_penalty_kJ_per_s``
     × the cycle's lateness [s] (0 by default). The parts are multiples of
-    2⁻³⁰ kJ, so that they sum to the reward exactly in any order; the reward
+    2⁻³⁶ kJ, so that they sum to the reward exactly in any order; the reward
     equals the cell study's energy to ~1e-13 relative. A cycle is late when a
     robot's β < β_min: ``info["cycle_time_s"]`` (the longest robot period)
     exceeds ``info["nominal_cycle_time_s"]`` = t_gc + t_t and
@@ -302,8 +302,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         late = np.array([r.forbidden for r in runs])
         nominal = tm.t_gc_s + tm.t_t_s
         excess = float(np.max(period[late]) - nominal) if late.any() else 0.0
-        penalty = float(exact_parts(-self.late_penalty_kJ_per_s * excess))
-        energy = -parts.sum(axis=1)  # exact (multiples of 2^-30)
+        penalty = float(exact_parts(-self.late_penalty_kJ_per_s * excess)) + 0.0  # no -0.0
+        energy = -parts.sum(axis=1)  # exact (multiples of 2^-36)
         reward = float(parts.sum() + penalty)
         violation = bool(late.any())
         info = {
@@ -327,7 +327,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             "t_gc_s": tm.t_gc_s,
             "t_t_s": tm.t_t_s,
         }
-        self._last_kJ = energy
+        self._last_kJ = energy.copy()
         if self.variability.enabled and self.variability.resample == "cycle":
             self._set_cell(self._draw_cell())
         terminated = bool(violation and self.terminate_on_violation)
