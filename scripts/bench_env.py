@@ -30,11 +30,12 @@ def rate(env, steps: int, repeats: int, seed: int = 0, new_draws: bool = False) 
     draws new timings (nothing cached from an earlier run).
     """
     rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
     env.reset(seed=seed)
-    env.step(actions[0])  # warm-up: compiled kernels, the timing's cache
+    env.step(env.action_space.sample())  # warm-up: compiled kernels, the timing's cache
     out = []
     for i in range(repeats):
+        # new random actions every run: none repeats an earlier one (no memoised period)
+        actions = rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
         env.reset(seed=seed + 1 + i if new_draws else seed)
         t = time.perf_counter()
         for a in actions:
@@ -51,14 +52,14 @@ def paired_cell_rates(env, steps: int, repeats: int, seed: int = 0) -> tuple[flo
     load; the medians over the repeats are returned.
     """
     rng = np.random.default_rng(seed)
-    actions = rng.uniform(-1, 1, (steps, env.n_robots)).astype(np.float32)
-    betas = np.array([env._actions.decode(a)[0] for a in actions])  # the βs the env applies
     cell = env.base_cell
     tm, robots = cell.timing, cell.robots
     env.reset(seed=seed)
-    env.step(actions[0])
+    env.step(env.action_space.sample())
     env_rates, bare_rates = [], []
     for _ in range(repeats):
+        actions = rng.uniform(-1, 1, (steps, env.n_robots)).astype(np.float32)  # new ones
+        betas = np.array([env.applied_values(a)[: env.n_robots] for a in actions])
         env.reset(seed=seed)
         t = time.perf_counter()
         for a in actions:
@@ -94,6 +95,15 @@ def main(argv: list[str] | None = None) -> int:
         f"{'  physics alone: 4 CellRobot.energy per cycle':58s} {bare:10.0f}  "
         f"env overhead {100 * (ratio - 1):.0f} % of the physics (paired runs)"
     )
+    const = gym.make("energy_sim/WeldingCell-v0").unwrapped
+    const.reset(seed=0)
+    a = np.zeros(const.n_robots, dtype=np.float32)
+    t = time.perf_counter()
+    for _ in range(steps):
+        const.step(a)
+    r = steps / (time.perf_counter() - t)
+    name = "WeldingCell-v0, one repeated action (memoised periods)"
+    print(f"{name:58s} {r:10.0f}  (a deterministic policy or a scheduler)")
     brake = gym.make("energy_sim/WeldingCell-v0", brake_delay="action").unwrapped
     r = rate(brake, steps, rep)
     print(f"{'WeldingCell-v0, beta and T_b':58s} {r:10.0f}  {verdict(r)}")

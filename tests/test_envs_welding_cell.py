@@ -169,6 +169,7 @@ def test_invalid_actions_are_clipped(action, beta):
     _, reward, _, _, info = env.step(np.array(action))
     assert info["action_clipped"] and math.isfinite(reward)
     assert_close(info["beta"], beta, rtol=1e-15, what="beta applied")
+    assert np.array_equal(env.applied_values(np.array(action)), info["beta"])
     _, _, _, _, ok = env.step(np.zeros(4))
     assert not ok["action_clipped"]
 
@@ -356,3 +357,24 @@ def test_the_readme_example_runs(repo_root, capsys):
     exec(compile(code, "README.md", "exec"), {})
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 10 and all(line.startswith("[") for line in lines)
+
+
+def test_repeated_actions_reuse_the_period_and_give_identical_steps(monkeypatch):
+    env = make()
+    env.reset(seed=0)
+    calls = []
+    for robot in env.cell.robots:
+        monkeypatch.setattr(robot, "energy", lambda *a, f=robot.energy: calls.append(a) or f(*a))
+    action = np.array([0.3, -0.2, 0.1, 0.9])
+    first = env.step(action)
+    second = env.step(action)
+    assert len(calls) == 4  # the second cycle is the same pure function of (β, T_b)
+    assert data_equivalence(first[1:], second[1:], exact=True)
+    assert np.array_equal(second[0][:, 6], first[4]["energy_kJ"].astype(np.float32))
+
+
+def test_typical_variability_is_a_switch():
+    env = make(variability=True)
+    t_t = {env.reset(seed=s)[1]["t_t_s"] for s in range(4)}
+    assert len(t_t) > 1 and all(5.0 <= x <= 7.0 for x in t_t)
+    assert make(variability=False).variability.enabled is False

@@ -218,6 +218,10 @@ class CartesianAxisEnv(gym.Env[np.ndarray, np.ndarray]):
         """The normalised action (float64) of (T [s], t1/T); decoding gives them to rounding."""
         return self._actions.encode([T_s, t1_over_T])
 
+    def applied_values(self, action) -> np.ndarray:
+        """The (T [s], t1/T) that :meth:`step` applies for ``action``."""
+        return self._actions.decode(action)[0]
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:

@@ -72,15 +72,21 @@ class ProductionVariability:
             object.__setattr__(self, "transfer_time_s", (a, b))
 
     @classmethod
-    def from_value(cls, value: ProductionVariability | Mapping | None) -> ProductionVariability:
-        """``value`` itself, one built from a mapping of its fields, or the default (off)."""
-        if value is None:
+    def from_value(
+        cls, value: ProductionVariability | Mapping | bool | None
+    ) -> ProductionVariability:
+        """``value`` itself, one built from a mapping of its fields, :data:`TYPICAL` for
+        True, or the default (off) for None and False."""
+        if value is None or value is False:
             return cls()
+        if value is True:
+            return TYPICAL
         if isinstance(value, cls):
             return value
         if not isinstance(value, Mapping):
             raise ParameterError(
-                f"variability = {value!r}: must be a ProductionVariability, a mapping or None"
+                f"variability = {value!r}: must be a ProductionVariability, a mapping of its "
+                "fields, True (typical variability) or None"
             )
         allowed = [f.name for f in fields(cls)]
         unknown = sorted(set(value) - set(allowed))
@@ -133,3 +139,9 @@ def _pair(name: str, value) -> tuple[float, float]:
     if not (math.isfinite(a) and math.isfinite(b)):
         raise ParameterError(f"{name} = {[a, b]!r}: must be finite numbers")
     return a, b
+
+
+#: ``variability=True``: ±10 % on each process standstill and t_t in [5, 7] s (the bundled
+#: cell's 6 s ± 1 s), drawn per episode. An estimate of ordinary shop-floor spread, not
+#: a measurement.
+TYPICAL = ProductionVariability(standstill_scale=(0.9, 1.1), transfer_time_s=(5.0, 7.0))

@@ -48,6 +48,9 @@ BRAKE_DELAY_RANGE_S = (T_MIN_S, 30.0)
 _CACHE_SIZE = 4
 _SETUPS: OrderedDict[tuple[str, str], CellSetup] = OrderedDict()
 _LEDGER_FIELDS = tuple(f.name for f in dataclasses.fields(EnergyLedger))
+#: Periods remembered per cell: a policy that repeats its action (a deterministic policy
+#: on the nominal cell, a scheduler) evaluates the physics once.
+MEMO_SIZE = 4096
 
 
 def cell_setup(scenario: str | os.PathLike | Scenario | CellSetup | Cell | None) -> CellSetup:
@@ -166,7 +169,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``late_penalty_kJ_per_s``: reward penalty per second of lateness.
     * ``variability``: :class:`~energy_sim.envs.variability.ProductionVariability`
       or a mapping of its fields (random standstill durations and transfer
-      time, per episode or per cycle); off by default.
+      time, per episode or per cycle); ``True``: ±10 % on each process
+      standstill and t_t ∈ [5, 7] s per episode; off by default.
     * ``invalid_action``: ``"clip"`` or ``"raise"`` (Action Space).
     * ``render_mode``: None only (nothing to render).
 
@@ -186,7 +190,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         brake_delay_range_s: tuple[float, float] = BRAKE_DELAY_RANGE_S,
         terminate_on_violation: bool = False,
         late_penalty_kJ_per_s: float = 0.0,
-        variability: ProductionVariability | dict | None = None,
+        variability: ProductionVariability | dict | bool | None = None,
         invalid_action: Literal["clip", "raise"] = "clip",
         render_mode: str | None = None,
     ) -> None:
@@ -243,6 +247,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             np.zeros((n, len(OBS_COLUMNS)), dtype=np.float32), self._obs_high, dtype=np.float32
         )
         self._cell: Cell | None = None
+        self._memo: dict = {}
         self._timing_obs = np.zeros((n, len(OBS_COLUMNS) - 1))
         self._last_kJ = np.zeros(n)
 
@@ -270,6 +275,11 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         return self._actions.encode(b)
 
+    def applied_values(self, action) -> np.ndarray:
+        """The physical values :meth:`step` applies for ``action``: β (n,), then T_b [s]
+        (n,) with ``brake_delay="action"`` (invalid elements handled as in step)."""
+        return self._actions.decode(action)[0]
+
     # --- Gymnasium API ----------------------------------------------------------------
 
     def reset(
@@ -296,7 +306,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         beta = x[:n]
         T_b = x[n:] if self.brake_action else self._T_b.copy()
         tm = cell.timing
-        runs = [r.energy(float(beta[k]), float(T_b[k]), tm) for k, r in enumerate(cell.robots)]
+        runs = [self._energy(k, float(beta[k]), float(T_b[k])) for k in range(n)]
         parts = exact_parts(np.array([r.parts for r in runs]) / -1000.0)  # (n, 4) kJ
         period = np.array([r.period_s for r in runs])
         late = np.array([r.forbidden for r in runs])
@@ -354,9 +364,21 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         t_t = base.timing.t_t_s if v.transfer_time_s is None else v.draw_transfer_time(rng)
         return Cell(list(robots), t_t)
 
+    def _energy(self, k: int, beta: float, T_b: float):
+        """Robot k's period at (β, T_b) in the current cell, memoised (a pure function)."""
+        key = (k, beta, T_b)
+        run = self._memo.get(key)
+        if run is None:
+            if len(self._memo) >= MEMO_SIZE:
+                self._memo.clear()
+            cell = self._cell
+            run = self._memo[key] = cell.robots[k].energy(beta, T_b, cell.timing)
+        return run
+
     def _set_cell(self, cell: Cell) -> None:
         tm = cell.timing
         self._cell = cell
+        self._memo = {}
         self._timing_obs = np.column_stack(
             [
                 [r.t_c_s for r in tm.robots],
