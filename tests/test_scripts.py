@@ -71,3 +71,14 @@ def test_optimiser_reaches_o5_within_one_percent_in_60_cycles(repo_root, tmp_pat
     best = float(out.strip().splitlines()[-3].split()[2])  # the 60th cycle's best so far
     assert best <= 240.910 * 1.01
     assert png.stat().st_size > 10_000
+
+
+def test_rl_example_says_what_it_needs(repo_root, capsys):
+    tool = load_script(repo_root, "rl_env")
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        assert tool.main(["--timesteps", "10"]) == 2
+        assert 'pip install "energy_sim[rl]"' in capsys.readouterr().err
+    else:  # pragma: no cover - the rl extra is not in CI
+        pytest.skip("stable-baselines3 installed: the example trains for real")
