@@ -378,3 +378,39 @@ def test_typical_variability_is_a_switch():
     t_t = {env.reset(seed=s)[1]["t_t_s"] for s in range(4)}
     assert len(t_t) > 1 and all(5.0 <= x <= 7.0 for x in t_t)
     assert make(variability=False).variability.enabled is False
+
+
+@pytest.fixture(scope="module")
+def two_robot_scenario(repo_root, tmp_path_factory):
+    """The bundled cell without R1 and R4, t_t = 4 s, R2's standstills 1.5 s: R3 leads."""
+    import yaml
+
+    data = yaml.safe_load((repo_root / "scenarios" / "welding_cell.yaml").read_text())
+    data.pop("definitions")
+    data["robots"] = {k: v for k, v in data["robots"].items() if k in ("R2", "R3")}
+    data["transfer_time_s"] = 4.0
+    data["name"] = "two_robots"
+    for step in data["robots"]["R2"]["program"]["steps"]:
+        if step["type"] == "standstill":
+            step["duration_s"] = 1.5
+    path = tmp_path_factory.mktemp("scenario") / "two_robots.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_another_cell_scenario(two_robot_scenario):
+    env = gym.make(WELDING_CELL_ID, scenario=two_robot_scenario, brake_delay="action")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    env = env.unwrapped
+    assert env.robot_names == ("R2", "R3") and env.action_space.shape == (4,)
+    study = run_cell_study(env.base_cell)
+    assert study.t_t_s == 4.0
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (2, len(OBS_COLUMNS)) and obs[1, 3] == 1.0  # R3 leads: usage 1
+    for s in STRATEGIES:
+        betas = [r.beta_opt[s.T_b_s].beta if s.optimise_beta else 1.0 for r in study.robots]
+        _, reward, _, _, info = env.step(env.action_for(betas, [s.T_b_s] * 2))
+        assert_close(reward, -study.cell_energy_J(s.name) / 1000, rtol=1e-9, what=s.name)
+        assert sum(all_parts(info)) == reward
