@@ -21,6 +21,23 @@ from energy_sim.exceptions import ParameterError
 SCHEMA_CONFIG: dict = {"extra": "forbid"}
 
 
+#: Smallest sample step [s] anywhere (dt_s, standstill_dt_s): a 1e6 s hold at
+#: 1 µs is 1e12 samples, far above any resource bound; below it, time grids of
+#: long runs lose their resolution in float64 (a decision: docs/limits.md).
+MIN_STEP_S = 1e-6
+
+
+def check_step(name: str, value: float, high: float = 0.5) -> float:
+    """A sample step [s]: finite, in [MIN_STEP_S, ``high``]; else ParameterError."""
+    return _check(
+        name,
+        value,
+        "s",
+        lambda v: MIN_STEP_S <= v <= high,
+        f"must be in [{number(MIN_STEP_S)}, {high:g}]",
+    )
+
+
 def check_positive(name: str, value: float, unit: str = "") -> float:
     """Return ``value`` if it is a finite number > 0, else raise ParameterError."""
     return _check(name, value, unit, lambda v: v > 0, "must be > 0")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -262,4 +263,16 @@ def _silence_stdout() -> None:
 
 def console_main() -> None:
     """Console-script entry (``energy-sim``), same as ``python -m energy_sim.run``."""
-    sys.exit(main())
+    status = main()
+    if status == EXIT_INTERRUPTED:
+        # CPython 3.11 flags a KeyboardInterrupt that passed through an exec()
+        # of a string (numpy and scipy import that way, lazily, during a run) as
+        # unhandled even when caught, and then ends the process by SIGINT
+        # (status -2) instead of our 130. The run has cleaned up already.
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
+    sys.exit(status)

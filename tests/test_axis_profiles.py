@@ -58,10 +58,10 @@ def test_evaluate_matches_sample_and_clamps():
     ("args", "message"),
     [
         (("trapezoidal", 0.25, 1.0, 0.6, 0.5), "t1_s + t3_s = 1.1 s exceeds T_s = 1.0 s"),
-        (("trapezoidal", 0.25, 0.0, 0.1, 0.1), "T_s = 0.0 s: must be > 0 and <= 10000"),
-        (("cycloidal", -0.25, 1.0, 0.1, 0.1), "L_m = -0.25 m: must be > 0 and <= 100"),
-        (("cycloidal", 0.25, 1.0, 0.0, 0.1), "t1_s = 0.0 s: must be > 0 and <= 10000"),
-        (("cycloidal", 0.25, 1.0, 0.1, float("nan")), "t3_s = nan s: must be > 0 and <= 10000"),
+        (("trapezoidal", 0.25, 0.0, 0.1, 0.1), "T_s = 0.0 s: must be in [1e-6, 10000]"),
+        (("cycloidal", -0.25, 1.0, 0.1, 0.1), "L_m = -0.25 m: must be in [1e-9, 100]"),
+        (("cycloidal", 0.25, 1.0, 0.0, 0.1), "t1_s = 0.0 s: must be in [1e-6, 10000]"),
+        (("cycloidal", 0.25, 1.0, 0.1, float("nan")), "t3_s = nan s: must be in [1e-6, 10000]"),
         (("scurve", 0.25, 1.0, 0.1, 0.1), "kind = 'scurve': unknown profile; allowed: "),
     ],
 )
@@ -73,5 +73,5 @@ def test_invalid_profiles_are_rejected(args, message):
 
 @pytest.mark.parametrize("dt", [0.0, -1e-3, 2.0, float("inf")])
 def test_invalid_step(dt):
-    with pytest.raises(TrajectoryError, match=r"dt_s = .*must be > 0 and <= T_s"):
+    with pytest.raises(TrajectoryError, match=r"dt_s = .*must be >= 1e-6 s and <= T_s"):
         PtpProfile("trapezoidal", 0.25, 1.0, 0.3, 0.3).sample(dt)

@@ -78,12 +78,12 @@ def test_minimum_on_the_edge_is_flagged():
     ("cls", "kwargs", "message"),
     [
         (TestTConfig, {"T_range_s": (2.0, 0.7)}, "T_range_s = [2.0, 0.7]: must satisfy 0 < low"),
-        (TestTConfig, {"t1_over_T": 0.6}, "t1_over_T = 0.6: must be > 0 and <= 0.5"),
+        (TestTConfig, {"t1_over_T": 0.6}, "t1_over_T = 0.6: must be in [0.001, 0.5]"),
         (TestT1Config, {"T_s": -1.0}, "T_s = -1.0 s: must be in [0.001, 10000]"),
         (
             TestT1Config,
             {"t1_over_T_range": (0.2, 0.7)},
-            "t1_over_T_range = [0.2, 0.7]: must be > 0 and <= 0.5",
+            "t1_over_T_range = [0.2, 0.7]: must be in [0.001, 0.5]",
         ),
     ],
 )

@@ -40,7 +40,11 @@ def test_rectifier_defaults_derived_from_cabinet_rating() -> None:
     ("cls", "kwargs", "start"),
     [
         (InverterParams, {"P_loss_N_W": 10.0, "I_N_A": 5.0, "k_igbt": 1.5}, "k_igbt = 1.5: must"),
-        (InverterParams, {"P_loss_N_W": 10.0, "I_N_A": 0.0}, "I_N_A = 0.0 A: must be > 0"),
+        (
+            InverterParams,
+            {"P_loss_N_W": 10.0, "I_N_A": 0.0},
+            "I_N_A = 0.0 A: must be in [0.001, 100000]",
+        ),
         (
             InverterParams,
             {"P_loss_N_W": -1.0, "I_N_A": 5.0},

@@ -66,7 +66,7 @@ def test_voltages_24() -> None:
         ({"U_off_V": 560.0}, "U_off_V = 560.0 V: must be > U_dc,0"),
         ({"C_dc_F": -1e-3}, "C_dc_F = -0.001 F: must be in [1e-7, 10]"),
         ({"R_D_ohm": 0.0}, "R_D_ohm = 0.0 ohm: must be in [0.001, 1e6]"),
-        ({"d_chopper": 1.5}, "d_chopper = 1.5: must be > 0 and <= 1"),
+        ({"d_chopper": 1.5}, "d_chopper = 1.5: must be in [0.001, 1]"),
     ],
 )
 def test_bad_parameters_rejected(kwargs: dict[str, float], start: str) -> None:

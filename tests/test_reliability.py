@@ -289,17 +289,26 @@ def _cli(args: list[str], **kw) -> subprocess.Popen:
     )
 
 
-def test_ctrl_c_is_one_line_exit_130_and_no_output(repo_root, tmp_path):
+@pytest.mark.parametrize("delay_s", [0.05, 0.3, 0.8])
+def test_ctrl_c_is_one_line_exit_130_and_no_output(repo_root, tmp_path, delay_s):
+    """Interrupted at several instants (lazy imports included: CPython 3.11 would end
+    such a process by SIGINT, status -2, without the console entry's exit)."""
     out = tmp_path / "out"
     proc = _cli([str(repo_root / "scenarios" / "cartesian_axis.yaml"), "--out", str(out)])
     # wait until the study runs (its first progress line), then interrupt
     line = proc.stderr.readline()
     assert "solving" in line, line
-    time.sleep(0.3)
+    time.sleep(delay_s)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
     rest = [x for x in stderr.splitlines() if "solving" not in x]
+    if proc.returncode == 0:  # the run was faster than the delay: complete output
+        assert (out / "results.json").is_file()
+        return
+    assert proc.returncode == 130, stderr
+    if rest == [f"energy-sim: interrupted; the outputs are complete in {out}/"]:
+        assert (out / "results.json").is_file()  # interrupted while printing the report
+        return
     assert rest == ["energy-sim: interrupted; no output written (an earlier result is unchanged)"]
     assert stdout == "" and not out.exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".energy_sim")]

@@ -120,7 +120,7 @@ def test_payload_rejects_bad_values_naming_the_field(kwargs, message):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"d_m": 0.0}, r"^d_m = 0.0 m: must be > 0"),
+        ({"d_m": 0.0}, r"^d_m = 0.0 m: must be in \[0.001, 10\]"),
         ({"r_m": 0.9}, r"^r_m = 0.9 m: must be < d_m"),
         ({"k_sp_N_per_m": -1.0}, r"^k_sp_N_per_m = -1.0 N/m: must be > 0"),
         ({"f0_N": -5.0}, r"^f0_N = -5.0 N: must be in \[0, 1e7\]"),

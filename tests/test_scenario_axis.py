@@ -54,8 +54,8 @@ BAD = [
     ("axis.gear_ratoi", 6, "axis.gear_ratoi: unknown key; allowed keys: motor_inertia_kg_m2,"),
     ("bogus", 1, "bogus: unknown key; allowed keys: kind, name,"),
     ("dt_s", "1 ms", "dt_s = '1 ms': input should be a valid number"),
-    ("dt_s", -0.001, "dt_s = -0.001: must be > 0"),
-    ("dt_s", 0.5, "dt_s = 0.5 s: must be <= 0.05 s"),
+    ("dt_s", -0.001, "dt_s = -0.001 s: must be in [1e-6, 0.05] s"),
+    ("dt_s", 0.5, "dt_s = 0.5 s: must be in [1e-6, 0.05] s"),
     ("path_length_m", 0, "path_length_m = 0.0: must be > 0"),
     ("axis.incline_deg", 95, "axis.incline_deg = 95.0 deg: must be in [-90, 90]"),
     ("axis.torque_constant_Nm_per_A", "1.15 Nm/A", "axis.torque_constant_Nm_per_A = '1.15 Nm/A'"),
@@ -114,7 +114,7 @@ def test_several_errors_in_one_line(tmp_path, base):
     with pytest.raises(ScenarioError) as err:
         load_scenario(_write(tmp_path, data))
     text = str(err.value)
-    assert "dt_s = -1.0: must be > 0" in text and "winding_resistance_ohm" in text
+    assert "dt_s = -1.0 s: must be in [1e-6, 0.05] s" in text and "winding_resistance_ohm" in text
     assert "\n" not in text
 
 

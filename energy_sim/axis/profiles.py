@@ -19,7 +19,7 @@ from typing import ClassVar, Literal, NamedTuple
 
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, positive
+from energy_sim.checks import MIN_STEP_S, SCHEMA_CONFIG, Limit, check_limits, number
 from energy_sim.exceptions import ParameterError, TrajectoryError
 
 ProfileKind = Literal["trapezoidal", "cycloidal"]
@@ -36,10 +36,11 @@ class PtpProfile:
 
     __pydantic_config__ = SCHEMA_CONFIG
     LIMITS: ClassVar[dict[str, Limit]] = {
-        "L_m": positive(100.0, "m"),
-        "T_s": positive(1e4, "s"),
-        "t1_s": positive(1e4, "s"),
-        "t3_s": positive(1e4, "s"),
+        # lower bounds: (7)/(8) divide by t1·t3·(2T − t1 − t3)² (no underflow to 0)
+        "L_m": Limit(1e-9, 100.0, "m"),
+        "T_s": Limit(1e-6, 1e4, "s"),
+        "t1_s": Limit(1e-6, 1e4, "s"),
+        "t3_s": Limit(1e-6, 1e4, "s"),
     }
 
     kind: ProfileKind
@@ -100,8 +101,10 @@ class PtpProfile:
         ``subdivide = 2`` halves every phase's step exactly (Richardson
         extrapolation of the energy, :func:`energy_sim.axis.study.check_agreement`).
         """
-        if not (math.isfinite(dt_s) and 0 < dt_s <= self.T_s):
-            raise TrajectoryError(f"dt_s = {dt_s!r}: must be > 0 and <= T_s = {self.T_s!r} s")
+        if not (math.isfinite(dt_s) and MIN_STEP_S <= dt_s <= self.T_s):
+            raise TrajectoryError(
+                f"dt_s = {dt_s!r}: must be >= {number(MIN_STEP_S)} s and <= T_s = {self.T_s!r} s"
+            )
         bp = self.breakpoints
         parts = []
         for k in range(3):
@@ -197,8 +200,10 @@ class RuckigProfile:
     def sample(self, dt_s: float) -> ProfileSamples:
         """Uniform grid from 0 to T with step <= ``dt_s`` (continuous acceleration)."""
         T = self.T_s
-        if not (math.isfinite(dt_s) and 0 < dt_s <= T):
-            raise TrajectoryError(f"dt_s = {dt_s!r}: must be > 0 and <= T = {T!r} s")
+        if not (math.isfinite(dt_s) and MIN_STEP_S <= dt_s <= T):
+            raise TrajectoryError(
+                f"dt_s = {dt_s!r}: must be >= {number(MIN_STEP_S)} s and <= T = {T!r} s"
+            )
         t = np.linspace(0.0, T, max(1, math.ceil(T / dt_s - 1e-9)) + 1)
         q, qd, qdd = self._move.evaluate(t)  # type: ignore[attr-defined]
         return ProfileSamples(t, q[:, 0], qd[:, 0], qdd[:, 0])

@@ -20,7 +20,7 @@ import numpy as np
 from energy_sim.axis.closed_form import round_trip_energy
 from energy_sim.axis.model import AxisMotionLimits, CartesianAxis
 from energy_sim.axis.profiles import PtpProfile, RuckigProfile
-from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_step
 from energy_sim.exceptions import ConsistencyError, ParameterError, ResourceError
 from energy_sim.optimize import grid_minimum
 
@@ -56,7 +56,7 @@ class TestTConfig:
     __test__ = False  # not a pytest class
     LIMITS: ClassVar[dict[str, Limit]] = {
         "T_range_s": Limit(1e-3, 1e4, "s", low_open=False),
-        "t1_over_T": positive(0.5),
+        "t1_over_T": Limit(1e-3, 0.5),
         "compare_T_s": Limit(1e-3, 1e4, "s"),
         "points": Limit(3, 2000),
     }
@@ -80,8 +80,8 @@ class TestT1Config:
     __test__ = False
     LIMITS: ClassVar[dict[str, Limit]] = {
         "T_s": Limit(1e-3, 1e4, "s"),
-        "t1_over_T_range": positive(0.5),
-        "compare_t1_over_T": positive(0.5),
+        "t1_over_T_range": Limit(1e-3, 0.5),
+        "compare_t1_over_T": Limit(1e-3, 0.5),
         "points": Limit(3, 2000),
     }
 
@@ -345,6 +345,7 @@ class AxisSetup:
         Each curve point and each step of the Brent refinement (at most ~40)
         simulates a round trip (two moves) per profile kind.
         """
+        check_step("dt_s", self.dt_s, 0.05)
         per_T = math.ceil(max(self.test_T.T_range_s[1], self.test_T.compare_T_s) / self.dt_s) + 4
         per_t1 = math.ceil(self.test_t1.T_s / self.dt_s) + 4
         total = 0

@@ -20,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_non_negative, positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_non_negative
 from energy_sim.exceptions import ParameterError
 
 
@@ -43,7 +43,7 @@ class InverterParams:
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
     LIMITS: ClassVar[dict[str, Limit]] = {
         "P_loss_N_W": Limit(0.0, 1e6, "W"),
-        "I_N_A": positive(1e5, "A"),
+        "I_N_A": Limit(1e-3, 1e5, "A"),  # divides Meike (22): P_loss_N·(i/I_N)²
         "k_igbt": Limit(0.0, 1.0),
     }
 
@@ -72,7 +72,7 @@ class RectifierParams:
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
     LIMITS: ClassVar[dict[str, Limit]] = {
         "P_loss_N_W": Limit(0.0, 1e6, "W"),
-        "I_N_A": positive(1e5, "A"),
+        "I_N_A": Limit(1e-3, 1e5, "A"),  # divides the rectifier loss (i/I_N)²
         "k_rec": Limit(0.0, 1.0),
     }
 

@@ -34,7 +34,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_positive, positive
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_limits, check_positive
 from energy_sim.drive import kernels
 from energy_sim.exceptions import DriveError, ParameterError
 
@@ -61,7 +61,7 @@ class DcBusParams:
         "U_on_V": Limit(1.0, 1e5, "V"),
         "U_off_V": Limit(1.0, 1e5, "V"),
         "R_D_ohm": Limit(1e-3, 1e6, "ohm"),
-        "d_chopper": positive(1.0),
+        "d_chopper": Limit(1e-3, 1.0),
     }
 
     U_ph_V: float = 400.0  # docs/kr210_parameters.md §5/§8: KR C2 3×400 V (SEC)

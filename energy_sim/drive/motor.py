@@ -26,7 +26,6 @@ from energy_sim.checks import (
     SCHEMA_CONFIG,
     Limit,
     check_limits,
-    positive,
 )
 from energy_sim.exceptions import ParameterError
 
@@ -56,10 +55,11 @@ class MotorParams:
     __pydantic_config__: ClassVar = SCHEMA_CONFIG
     #: documented ranges (docs/limits.md): generous bounds of real servo motors
     LIMITS: ClassVar[dict[str, Limit]] = {
-        "tau_N_Nm": positive(1e4, "N m"),
-        "n_N_rpm": positive(1e5, "rpm"),
-        "I_N_A": positive(1e4, "A"),
-        "eta_N": positive(1.0),
+        # lower bounds: rated values divide the loss models (Meike (14)-(21))
+        "tau_N_Nm": Limit(1e-3, 1e4, "N m"),
+        "n_N_rpm": Limit(1.0, 1e5, "rpm"),
+        "I_N_A": Limit(1e-3, 1e4, "A"),
+        "eta_N": Limit(0.01, 1.0),
         "R_s0_ohm": Limit(1e-6, 1e3, "ohm"),
         "pole_pairs": Limit(1, 100),
         "P_brake_W": Limit(0.0, 1e4, "W"),

@@ -33,6 +33,7 @@ from energy_sim.checks import (
     SCHEMA_CONFIG,
     Limit,
     check_limits,
+    check_step,
     check_vector,
     positive,
 )
@@ -282,6 +283,9 @@ class ProgramPlan:
 
         For resource bounds before allocation (docs/reliability.md).
         """
+        check_step("dt_s", dt_s)
+        if standstill_dt_s is not None:
+            check_step("standstill_dt_s", standstill_dt_s)
         count = 0
         for seg in self.segments:
             if seg.duration_s <= 0.0:

@@ -48,6 +48,7 @@ JOURNAL = ".energy_sim_swap"
 _MARKER_HEAD = "energy_sim run folder; a later run replaces exactly these entries:"
 _INSIDE_PREFIX = ".energy_sim_tmp."  # temporary folders inside a target (in-place mode)
 _OLD_PREFIX = ".energy_sim_old."  # an earlier result being replaced in place
+_PROBE_PREFIX = ".energy_sim_probe."  # empty folders of the writability check
 
 
 def _sibling_prefix(target: Path) -> str:
@@ -155,8 +156,9 @@ def _check_writable(folder: Path, target: Path) -> None:
     """Refuse early (before computing) if ``folder`` cannot take a temporary folder."""
     if not folder.is_dir():
         raise OutputError(f"--out {target}: {folder} is not a folder")
+    _remove_probes(folder)
     try:
-        probe = Path(tempfile.mkdtemp(prefix=".energy_sim_probe.", dir=folder))
+        probe = Path(tempfile.mkdtemp(prefix=_PROBE_PREFIX, dir=folder))
         probe.rmdir()
     except OSError as exc:
         raise OutputError(
@@ -184,8 +186,12 @@ def _recover(target: Path, keep: Path | None = None) -> None:
     take the first one's temporary folder for a leftover.
     """
     parent = target.parent
+    for folder in (target, parent):  # probes of a run killed while checking
+        _remove_probes(folder)
     if target.is_dir() and (target / JOURNAL).is_file():
         _roll_forward(target)
+    if target.is_dir():  # a journal being written when the run died: no swap had begun
+        _remove_quietly(target / (JOURNAL + ".part"))
     leftovers: list[Path] = []
     if target.is_dir():
         leftovers += [
@@ -381,6 +387,19 @@ def _remove_quietly(path: Path) -> None:
         _remove(path)
     except OSError:
         pass
+
+
+def _remove_probes(folder: Path) -> None:
+    """Delete empty probe folders left by a run killed during its writability check."""
+    try:
+        probes = [p for p in folder.iterdir() if p.name.startswith(_PROBE_PREFIX)]
+    except OSError:
+        return
+    for p in probes:
+        try:
+            p.rmdir()  # only ever empty: a non-empty one is not ours and stays
+        except OSError:
+            pass
 
 
 def _remove_dirs(created: list[Path]) -> None:

@@ -256,8 +256,8 @@ class BalancerParams:
 
     #: (docs/limits.md): a balancer within the robot's size, forces up to 10 MN
     LIMITS: ClassVar[dict[str, Limit]] = {
-        "d_m": positive(10.0, "m"),
-        "r_m": positive(10.0, "m"),
+        "d_m": Limit(1e-3, 10.0, "m"),
+        "r_m": Limit(1e-3, 10.0, "m"),
         "q2_bal0_rad": Limit(-2 * math.pi, 2 * math.pi, "rad"),
         "k_sp_N_per_m": positive(1e8, "N/m"),
         "f0_N": Limit(0.0, 1e7, "N"),

@@ -9,6 +9,7 @@ from pydantic import Field, field_validator
 
 from energy_sim.axis.model import AxisMotionLimits, AxisParams
 from energy_sim.axis.study import TestT1Config, TestTConfig
+from energy_sim.checks import MIN_STEP_S, number
 from energy_sim.scenario.base import StrictModel
 
 DEFAULT_MODEL = ("cartesian_axis", "scene.xml")
@@ -59,7 +60,7 @@ class CartesianAxisScenario(StrictModel):
     test_t1: TestT1Config = TestT1Config()
     reference: AxisReference | None = None
 
-    @field_validator("path_length_m", "dt_s")
+    @field_validator("path_length_m")
     @classmethod
     def _positive(cls, value: float, info) -> float:
         if not (math.isfinite(value) and value > 0):
@@ -69,8 +70,11 @@ class CartesianAxisScenario(StrictModel):
     @field_validator("dt_s")
     @classmethod
     def _dt_small(cls, value: float) -> float:
-        if value > 0.05:
-            raise ValueError(f"dt_s = {value!r} s: must be <= 0.05 s to resolve the moves")
+        if not (math.isfinite(value) and MIN_STEP_S <= value <= 0.05):
+            raise ValueError(
+                f"dt_s = {value!r} s: must be in [{number(MIN_STEP_S)}, 0.05] s (0.05: to resolve "
+                "the moves)"
+            )
         return value
 
     @field_validator("profiles")

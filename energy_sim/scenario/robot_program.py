@@ -7,6 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
+from energy_sim.checks import MIN_STEP_S, number
 from energy_sim.motion.program import HomeStep, ProgramSpec, PtpStep, StandstillStep
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
@@ -48,8 +49,8 @@ class RobotProgramScenario(StrictModel):
     @field_validator("dt_s")
     @classmethod
     def _dt(cls, value: float) -> float:
-        if not (math.isfinite(value) and 0 < value <= 0.05):
-            raise ValueError(f"dt_s = {value!r} s: must be in (0, 0.05]")
+        if not (math.isfinite(value) and MIN_STEP_S <= value <= 0.05):
+            raise ValueError(f"dt_s = {value!r} s: must be in [{number(MIN_STEP_S)}, 0.05]")
         return value
 
     @field_validator("hold_until_s")

@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from energy_sim.cell.study import StudySettings
+from energy_sim.checks import MIN_STEP_S, number
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
 from energy_sim.scenario.robot_program import ProgramSchema
@@ -84,8 +85,10 @@ class WeldingCellScenario(StrictModel):
     @field_validator("dt_s", "standstill_dt_s")
     @classmethod
     def _steps(cls, value: float, info) -> float:
-        if not (math.isfinite(value) and 0 < value <= 0.5):
-            raise ValueError(f"{info.field_name} = {value!r} s: must be in (0, 0.5]")
+        if not (math.isfinite(value) and MIN_STEP_S <= value <= 0.5):
+            raise ValueError(
+                f"{info.field_name} = {value!r} s: must be in [{number(MIN_STEP_S)}, 0.5]"
+            )
         return value
 
     def placements(self) -> tuple:
