@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -51,7 +52,13 @@ from energy_sim.drive.ledger import EnergyLedger, energy_ledger
 from energy_sim.dynamics.inverse import SplitTorques
 from energy_sim.dynamics.loads import JointLoads, at_override, joint_loads, motor_loads
 from energy_sim.exceptions import ParameterError
-from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, standstill_nodes
+from energy_sim.motion.program import (
+    SETTLE_S,
+    Motion,
+    ProgramPlan,
+    ProgramSpec,
+    standstill_nodes,
+)
 from energy_sim.motion.trajectory import check_override
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.model import RobotModel
@@ -150,6 +157,8 @@ class _Cache(NamedTuple):
     avg: AverageCurrents
     pre_sums: np.ndarray  #: kernels.SUM_FIELDS of [0, t_o) from IDLE_BUS
     pre_end: DcBusState
+    fast: tuple = ()  #: the timing's arguments of kernels.period_sums (after the robot's)
+    timing: tuple = ()  #: t_t, t_gc + t_t − t_o, t_o, t_h, β_min [s, s, s, s, 1] (_timing_at)
 
 
 class CellRobot:
@@ -379,7 +388,11 @@ class CellRobot:
             end = self._split_sums(
                 self._pre_split, self._pre_motion.qd, self._pre_dt, 1.0, avg, IDLE_BUS, sums
             )
-            self._cache[key] = _Cache(avg, sums, end)
+            fast = (avg.I_ph_A, float(avg.I_dc_A), sums, *end)
+            tm, (t_gc, t_t) = self.timing, key
+            beta_min = tm.t_h_s / (t_gc - tm.t_c_s + tm.t_h_s)  # Meike (44), (45)
+            timing = (t_t, t_gc + t_t - tm.t_o_s, tm.t_o_s, tm.t_h_s, beta_min)
+            self._cache[key] = _Cache(avg, sums, end, fast, timing)
         return self._cache[key]
 
     def _split_sums(self, split, qd, dt, beta, avg, state, out) -> DcBusState:
@@ -424,8 +437,136 @@ class CellRobot:
         )
         return DcBusState(float(S), float(m), int(g))
 
+    @cached_property
+    def _fast(self) -> tuple:
+        """The robot's arguments of :func:`kernels.period_sums` (β-independent, built once).
+
+        The move home's reference split and speeds transposed to one row per axis
+        (the kernel's vectorised axis pass reads them contiguously), its instants;
+        the unchanged part's split, speeds and steps (for the periodic correction);
+        the holding torque at home; the wait's sampling; friction, gears, drive.
+        """
+        d = self._drive
+        coarse = -1.0 if self.standstill_dt_s is None else float(self.standstill_dt_s)
+        home = (self._home_split.tau_I, self._home_split.tau_g, self._home_motion.qd)
+        return (
+            *(np.ascontiguousarray(x.T, dtype=float) for x in home),
+            np.ascontiguousarray(self._home_motion.t, dtype=float),
+            self._pre_split.tau_I,
+            self._pre_split.tau_g,
+            self._pre_motion.qd,
+            self._pre_dt,
+            np.ascontiguousarray(self._hold_motor.tau_m[0], dtype=float),
+            float(self.dt_s),
+            coarse,
+            float(SETTLE_S),
+            self._Kc,
+            self._Kv,
+            self._G,
+            d.K,
+            d.Q,
+            float(d.P_br),
+            float(d.P_cab),
+            d.B,
+        )
+
+    @staticmethod
+    def _timing_at(beta: float, T_b_s: float, timing: tuple):
+        """(t_o + t_s, period end, t_close, forbidden) of :meth:`_parts`, as scalars [s].
+
+        The arithmetic of :func:`energy_sim.cell.timing.brake_durations` (Meike
+        (45), (47)-(50)), operation for operation, on floats instead of arrays
+        (tested equal); ``timing`` is the cached ``_Cache.timing`` of the cell
+        timing, whose checks ran when it was cached.
+        """
+        t_t, t_rest, t_o, t_h, beta_min = timing
+        t_s = t_h / beta  # (47)
+        t_wait = max(t_rest - t_s, t_t)  # t_r of (49) inside β_valid, t_t (50) outside
+        t_end = t_o + t_s
+        return t_end, t_end + t_wait, t_end + effective_brake_delay(T_b_s), beta < beta_min
+
+    def _period_sums(self, beta: float, T_b_s: float, cell: CellTiming):
+        """The fused fast period: (β, timing, sums (5, N_SUMS) by phase, start, end)."""
+        c = self._cached(cell)
+        beta = check_override(beta, f"{self.name} beta")
+        t_end, period_end, t_close, forbidden = self._timing_at(beta, T_b_s, c.timing)
+        out = np.empty((5, kernels.N_SUMS))
+        status, sS, sm, sg, eS, em, eg = kernels.period_sums(
+            beta,
+            t_end,
+            period_end,
+            t_close,
+            *self._fast,
+            *c.fast,
+            MAX_PASSES,
+            PERIODIC_TOL_J,
+            out,
+        )
+        if status != kernels.PERIODIC:
+            raise ParameterError(
+                f"{self.name}: the DC bus reaches no periodic state in {MAX_PASSES} periods "
+                f"at beta = {beta!r}, T_b = {T_b_s!r} s"
+            )
+        timing = (t_end, period_end, t_close, forbidden)
+        return beta, timing, out, DcBusState(sS, sm, sg), DcBusState(eS, em, eg)
+
     def energy(self, beta: float, T_b_s: float, cell: CellTiming) -> PeriodEnergy:
-        """The period at (β, T_b) from the cached unchanged part (equals :meth:`period`)."""
+        """The period at (β, T_b) from the cached unchanged part (equals :meth:`period`).
+
+        One compiled call (:func:`energy_sim.drive.kernels.period_sums`): the move
+        home at β, the wait at home and the periodic bus state; the numbers of the
+        stage-by-stage evaluation (:meth:`_energy_stages`) bit for bit.
+        """
+        beta, (t_end, period_end, t_close, forbidden), out, start, end = self._period_sums(
+            beta, T_b_s, cell
+        )
+        pre, home, hold, off, total = out.tolist()
+        W_d = float(self._drive.B[kernels.B_WD])
+        ledger = EnergyLedger(
+            E_ac_J=total[kernels.S_AC],
+            E_mech_net_J=total[kernels.S_MECH],
+            E_Cu_J=total[kernels.S_CU],
+            E_Fe_J=total[kernels.S_FE],
+            E_add_J=total[kernels.S_ADD],
+            E_inv_loss_J=total[kernels.S_INV],
+            E_rec_loss_J=total[kernels.S_REC],
+            E_D_J=total[kernels.S_D],
+            E_br_J=total[kernels.S_BR],
+            E_cab_J=total[kernels.S_CAB],
+            dW_C_J=(W_d + (end.S_J - end.m_J)) - (W_d + (start.S_J - start.m_J)),
+        )
+        return PeriodEnergy(
+            beta=beta,
+            T_b_s=T_b_s,
+            t_prog_end_s=t_end,
+            t_close_s=t_close,
+            period_s=period_end,
+            forbidden=forbidden,
+            brake_cycles=int(t_close < period_end - 1e-12),
+            parts=PeriodParts(
+                pre[kernels.S_AC], home[kernels.S_AC], hold[kernels.S_AC], off[kernels.S_AC]
+            ),
+            ledger=ledger,
+            start=start,
+            E_m_J=home[kernels.S_MEL],
+            E_idle_J=hold[kernels.S_MEL],
+            E_br_J=home[kernels.S_BR] + hold[kernels.S_BR],
+        )
+
+    def energies(self, betas, T_b_s: float, cell: CellTiming) -> np.ndarray:
+        """E_J [J] of :meth:`energy` for an array of β at one T_b (shape of ``betas``)."""
+        b = np.asarray(betas, dtype=float)
+        E = np.empty(b.size)
+        for i, x in enumerate(b.ravel().tolist()):
+            a = self._period_sums(x, T_b_s, cell)[2][:4, kernels.S_AC].tolist()
+            E[i] = a[0] + a[1] + a[2] + a[3]  # PeriodEnergy.E_J: the parts in their order
+        return E.reshape(b.shape)
+
+    # --- the stage-by-stage evaluation (the reference of the fused one) -------------
+
+    def _energy_stages(self, beta: float, T_b_s: float, cell: CellTiming) -> PeriodEnergy:
+        """:meth:`energy` stage by stage: one compiled call per stage and pass, with the
+        timing of :meth:`_parts` (the reference the fused kernel is tested against)."""
         c = self._cached(cell)
         p = self._parts(beta, T_b_s, cell)
         home_dt = np.diff(np.append(p.t_home, p.t_end_prog))
@@ -508,13 +649,6 @@ class CellRobot:
             E_m_J=float(home[kernels.S_MEL]),
             E_idle_J=float(hold[kernels.S_MEL]),
             E_br_J=float(home[kernels.S_BR] + hold[kernels.S_BR]),
-        )
-
-    def energies(self, betas, T_b_s: float, cell: CellTiming) -> np.ndarray:
-        """E_J [J] of :meth:`energy` for an array of β at one T_b (shape of ``betas``)."""
-        b = np.asarray(betas, dtype=float)
-        return np.array([self.energy(float(x), T_b_s, cell).E_J for x in b.ravel()]).reshape(
-            b.shape
         )
 
 

@@ -17,7 +17,11 @@ The loops: :func:`run_trace` (whole trace, every signal per sample, for
 :func:`sums_hold` (energies only, loads from a MuJoCo split at override β or a
 constant holding load — the fast cell period), :func:`sums_merge` (two start
 states side by side until their trajectories meet — the periodic steady state)
-and :func:`step_bank` (one streaming step of several robots at once).
+and :func:`step_bank` (one streaming step of several robots at once). At the
+end, the fused fast period of ``CellRobot.energy``: :func:`period_sums` (move
+home, wait and periodic state in one call) on :func:`sums_split_scaled`
+(vectorised axes), :func:`sums_hold_fast` and :func:`wait_nodes` — the numbers
+of the stage kernels bit for bit.
 Operation order follows the earlier numpy implementation, so the whole-trace
 results are the same to the last bit on the tested cases.
 
@@ -114,8 +118,10 @@ def axis_power(t: float, w: float, K: np.ndarray, i: int):
     P_fe = abs(w) * K[i, K_FE]  # Meike (19)
     s = P_m + P_cu
     s = s + P_fe
-    # Meike (21) with P_add = k·|P_mel|: S/(1 − k) motoring, S/(1 + k) braking
-    P_mel = s * (K[i, K_MOT] if s > 0.0 else K[i, K_GEN])
+    # Meike (21) with P_add = k·|P_mel|: S/(1 − k) motoring, S/(1 + k) braking (both
+    # factors loaded first: a select of two values, which vectorises)
+    k_mot, k_gen = K[i, K_MOT], K[i, K_GEN]
+    P_mel = s * (k_mot if s > 0.0 else k_gen)
     P_add = abs(P_mel) * K[i, K_KADD]  # Meike (20)
     return current, P_m, P_cu, P_fe, P_mel, P_add
 
@@ -617,3 +623,452 @@ def step_bank(
         s_out[13, r] = 1.0 if on[r] else 0.0
         s_out[14, r] = gD
         s_out[15, r] = Idc_avg
+
+
+# --- the fused fast period (CellRobot.energy) ------------------------------------------
+#
+# One period from a cached unchanged part: the move home at override β, the wait at
+# home and the periodic fixed point of the DC bus in one compiled call
+# (:func:`period_sums`). The numbers are those of sums_split / sums_hold / sums_merge
+# driven stage by stage, bit for bit (tests/test_drive_kernels_period.py): the same
+# per-sample functions in the same order, scheduled so that the compiler can vectorise
+# the axes (docs/derivations.md §8). error_model="numpy" only drops the zero-divisor
+# checks (every divisor here is a positive step, gear ratio or constant); no fastmath.
+
+#: Samples per block of :func:`sums_split_scaled` (their powers, 8 × 256 × 8 B, stay in L1).
+BLOCK = 256
+#: Rows of the (5, N_SUMS) output of :func:`period_sums`: the unchanged part, the move
+#: home, the wait with the brakes open, with them closed, and their sum (in that order).
+ROW_PRE, ROW_HOME, ROW_HOLD, ROW_OFF, ROW_TOTAL = range(5)
+#: Status of :func:`period_sums`.
+PERIODIC, NOT_PERIODIC = 0, 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def split_load(tau_I, tau_g, qd, beta, K_c, K_v, G):
+    """τ_m [N·m], ω_m [rad/s] of one axis at override β from its β = 1 split (scalars).
+
+    Meike (5), (7), (37): τ_m = (β²·τ_I + τ_g + K_c·sgn(β·q̇) + K_v·β·q̇)/G and
+    ω_m = G·β·q̇ (sgn = 0 below ``REST``): the β identity of
+    :func:`energy_sim.dynamics.loads.at_override` + ``motor_loads`` in their
+    operation order (tested equal; β² is β·β here, as in :func:`_split_loads`,
+    where at_override's β**2 is a pow that is one ulp off for ~0.1 % of β).
+    """
+    v = beta * qd
+    sgn = 0.0 if abs(v) < REST else (1.0 if v > 0.0 else -1.0)
+    f = K_c * sgn + K_v * v
+    tau = beta * beta * tau_I + tau_g
+    tau = tau + f
+    return tau / G, G * v
+
+
+@njit(cache=True, inline="always")
+def _linspace(start, stop, num, out, offset):
+    """``np.linspace(start, stop, num)`` (num >= 2), its arithmetic, into ``out[offset:]``."""
+    div = num - 1
+    delta = stop - start
+    step = delta / div
+    for k in range(num):
+        if step == 0.0:  # numpy's branch for a denormal step
+            out[offset + k] = (k / div) * delta + start
+        else:
+            out[offset + k] = k * step + start
+    out[offset + num - 1] = stop
+
+
+@njit(cache=True)
+def wait_nodes(t0, t1, dt_s, coarse_dt_s, settle_s, extra):
+    """``standstill_nodes(t0, t1, dt_s, coarse, (extra,))`` of energy_sim.motion.program.
+
+    The compiled twin (tested equal): ``dt_s`` for the first ``settle_s``
+    (``SETTLE_S``), then steps <= ``coarse_dt_s`` (<= 0: None, ``dt_s``
+    throughout); ``extra`` (a brake closing) becomes a node if inside (t0, t1)
+    and not within 1e-12 s of one. Returns the nodes [s] (M,).
+    """
+    if t1 <= t0:
+        out = np.empty(1)
+        out[0] = t0
+        return out
+    duration = t1 - t0
+    if coarse_dt_s <= 0.0 or coarse_dt_s <= dt_s or duration <= settle_s:
+        n1 = 0
+        n2 = max(1, math.ceil(duration / dt_s - 1e-9))
+    else:
+        n1 = max(1, math.ceil(settle_s / dt_s - 1e-9))
+        n2 = max(1, math.ceil((duration - settle_s) / coarse_dt_s - 1e-9))
+    n = n1 + n2 + 1
+    nodes = np.empty(n + 1)
+    if n1 == 0:
+        _linspace(t0, t1, n2 + 1, nodes, 0)
+    else:
+        settled = t0 + settle_s
+        _linspace(t0, settled, n1 + 1, nodes, 0)  # its last node is the next one's first
+        _linspace(settled, t1, n2 + 1, nodes, n1)
+    inside = t0 < extra < t1
+    if inside:
+        for j in range(n):
+            if abs(nodes[j] - extra) <= 1e-12:
+                inside = False
+                break
+    if not inside:
+        return nodes[:n]
+    j = n
+    while j > 0 and nodes[j - 1] > extra:  # insert in order: np.sort of the union
+        nodes[j] = nodes[j - 1]
+        j -= 1
+    nodes[j] = extra
+    return nodes
+
+
+@njit(cache=True, error_model="numpy")
+def sums_split_scaled(
+    tau_I,
+    tau_g,
+    qd,
+    t_ref,
+    beta,
+    t_end,
+    Kc,
+    Kv,
+    G,
+    K,
+    I_fixed,
+    Q,
+    I_dc_avg,
+    P_br,
+    P_cab,
+    B,
+    S,
+    m,
+    gD,
+    out,
+):
+    """:func:`sums_split` of a move scaled by β, on transposed inputs, two passes per block.
+
+    ``tau_I``, ``tau_g``, ``qd`` (n, N): the β = 1 split and joint speeds, one row
+    per axis; ``t_ref`` (N,) their instants. The samples run at
+    t = t_ref[0] + (t_ref − t_ref[0])/β (Meike (37)) until ``t_end``, the steps
+    those of ``np.diff``. Per block of :data:`BLOCK` samples, pass 1 runs the
+    axes (samples innermost: vectorised; the sums over the axes keep their
+    order), pass 2 the DC bus sample by sample; the energies are summed in
+    registers in sums_split's order. Adds to ``out`` (N_SUMS,), returns (S, m, γ_D).
+    """
+    n, N = tau_I.shape
+    fan = fan_terms(K, I_fixed)
+    t0 = t_ref[0]
+    W = np.empty((8, BLOCK))  # per sample: P_inv, P_m, P_Cu, P_Fe, P_add, P_il, P_mel; Δt
+    ac = mech = cu = fe = add = inv = rec = dis = br = cab = mel = dc = ton = tt = 0.0
+    for j0 in range(0, N, BLOCK):
+        nb = min(BLOCK, N - j0)
+        for b in range(nb):  # unsigned indices: no wraparound, no gathers
+            j = np.uint64(j0 + b)
+            t_a = t0 + (t_ref[j] - t0) / beta
+            t_b = t0 + (t_ref[j + np.uint64(1)] - t0) / beta if j0 + b + 1 < N else t_end
+            W[7, b] = t_b - t_a
+            for k in range(7):
+                W[k, b] = 0.0
+        for i in range(n):  # pass 1: the axes
+            for b in range(nb):
+                j = np.uint64(j0 + b)
+                t, w = split_load(tau_I[i, j], tau_g[i, j], qd[i, j], beta, Kc[i], Kv[i], G[i])
+                current, P_m, P_cu, P_fe, P_mel, P_add = axis_power(t, w, K, i)
+                P_il = inverter_loss(current, fan[i], K, i)
+                W[0, b] += P_mel + P_il  # Meike (23)
+                W[1, b] += P_m
+                W[2, b] += P_cu
+                W[3, b] += P_fe
+                W[4, b] += P_add
+                W[5, b] += P_il
+                W[6, b] += P_mel
+        for b in range(nb):  # pass 2: the DC bus and the grid, as _accumulate
+            h = W[7, b]
+            m_prev = m
+            S, m, gD, P_D = bus_step(S, m, gD, W[0, b], h, True, B)
+            P_dc = (m_prev - m) / h
+            P_rec = rectifier_loss(P_dc / Q[Q_UD], I_dc_avg, Q)
+            P_ac = P_dc + P_rec
+            P_ac = P_ac + P_br + P_cab  # Meike (34)
+            ac += P_ac * h
+            mech += W[1, b] * h
+            cu += W[2, b] * h
+            fe += W[3, b] * h
+            add += W[4, b] * h
+            inv += W[5, b] * h
+            rec += P_rec * h
+            dis += P_D * h
+            br += P_br * h
+            cab += P_cab * h
+            mel += W[6, b] * h
+            dc += P_dc * h
+            ton += h
+            tt += h
+    out[S_AC] += ac
+    out[S_MECH] += mech
+    out[S_CU] += cu
+    out[S_FE] += fe
+    out[S_ADD] += add
+    out[S_INV] += inv
+    out[S_REC] += rec
+    out[S_D] += dis
+    out[S_BR] += br
+    out[S_CAB] += cab
+    out[S_MEL] += mel
+    out[S_DC] += dc
+    out[S_TON] += ton
+    out[S_T] += tt
+    return S, m, gD
+
+
+@njit(cache=True, error_model="numpy")
+def sums_hold_fast(
+    tau_hold, t_nodes, t_close, K, I_fixed, Q, I_dc_avg, P_br, P_cab, B, S, m, gD, out, out_off
+):
+    """:func:`sums_hold` with the energies summed in registers (bit for bit the same).
+
+    The constant holding load's powers are summed over the axes once; each row
+    then adds its energies to the drives-on or the drives-off sums, in sums_hold's
+    order (also the zero terms of a row with the drives off).
+    """
+    fan = fan_terms(K, I_fixed)
+    P_inv = E_m = E_cu = E_fe = E_add = E_il = E_mel = 0.0
+    for i in range(tau_hold.shape[0]):  # as _axes, into scalars
+        current, P_m, P_cu, P_fe, P_mel, P_add = axis_power(tau_hold[i], 0.0, K, i)
+        P_il = inverter_loss(current, fan[i], K, i)
+        P_inv += P_mel + P_il  # Meike (23)
+        E_m += P_m
+        E_cu += P_cu
+        E_fe += P_fe
+        E_add += P_add
+        E_il += P_il
+        E_mel += P_mel
+    ac = mech = cu = fe = add = inv = rec = dis = br = cab = mel = dc = ton = tt = 0.0
+    ac0 = mech0 = cu0 = fe0 = add0 = inv0 = rec0 = dis0 = br0 = cab0 = mel0 = dc0 = tt0 = 0.0
+    for j in range(t_nodes.shape[0] - 1):
+        h = t_nodes[j + 1] - t_nodes[j]
+        on = t_nodes[j] < t_close - 1e-12  # Meike (35)
+        m_prev = m
+        S, m, gD, P_D = bus_step(S, m, gD, P_inv, h, on, B)
+        P_dc = (m_prev - m) / h
+        if on:
+            P_rec = rectifier_loss(P_dc / Q[Q_UD], I_dc_avg, Q)
+            P_ac = P_dc + P_rec
+            P_ac = P_ac + P_br + P_cab  # Meike (34)
+            ac += P_ac * h
+            mech += E_m * h
+            cu += E_cu * h
+            fe += E_fe * h
+            add += E_add * h
+            inv += E_il * h
+            rec += P_rec * h
+            dis += P_D * h
+            br += P_br * h
+            cab += P_cab * h
+            mel += E_mel * h
+            dc += P_dc * h
+            ton += h
+            tt += h
+        else:  # drives off: only the cabinet draws (the zero terms of _accumulate kept)
+            z = 0.0
+            P_ac = P_dc + z
+            P_ac = P_ac + z + P_cab
+            ac0 += P_ac * h
+            mech0 += z * h
+            cu0 += z * h
+            fe0 += z * h
+            add0 += z * h
+            inv0 += z * h
+            rec0 += z * h
+            dis0 += P_D * h
+            br0 += z * h
+            cab0 += P_cab * h
+            mel0 += z * h
+            dc0 += P_dc * h
+            tt0 += h
+    out[S_AC] += ac
+    out[S_MECH] += mech
+    out[S_CU] += cu
+    out[S_FE] += fe
+    out[S_ADD] += add
+    out[S_INV] += inv
+    out[S_REC] += rec
+    out[S_D] += dis
+    out[S_BR] += br
+    out[S_CAB] += cab
+    out[S_MEL] += mel
+    out[S_DC] += dc
+    out[S_TON] += ton
+    out[S_T] += tt
+    out_off[S_AC] += ac0
+    out_off[S_MECH] += mech0
+    out_off[S_CU] += cu0
+    out_off[S_FE] += fe0
+    out_off[S_ADD] += add0
+    out_off[S_INV] += inv0
+    out_off[S_REC] += rec0
+    out_off[S_D] += dis0
+    out_off[S_BR] += br0
+    out_off[S_CAB] += cab0
+    out_off[S_MEL] += mel0
+    out_off[S_DC] += dc0
+    out_off[S_T] += tt0
+    return S, m, gD
+
+
+@njit(cache=True, inline="always")
+def _rebase(S, m, gD):
+    """energy_sim.cell.period.rebase: the running sum restarted at 0 (E = S − m kept)."""
+    E = S - m
+    if E == 0.0 and gD == 0:
+        return 0.0, 0.0, 0
+    return 0.0, -E, gD
+
+
+@njit(cache=True, inline="always")
+def _same_charge(Sa, ma, ga, Sb, mb, gb, tol):
+    """energy_sim.cell.period._same_state: the same chopper state and charge to ``tol`` [J]."""
+    Ea = Sa - ma
+    Eb = Sb - mb
+    return ga == gb and (Ea == Eb or abs(Ea - Eb) <= tol)
+
+
+@njit(cache=True)
+def period_sums(
+    beta,
+    t_end,
+    period_end,
+    t_close,
+    h_tau_I,
+    h_tau_g,
+    h_qd,
+    h_t,
+    p_tau_I,
+    p_tau_g,
+    p_qd,
+    p_dt,
+    tau_hold,
+    dt_s,
+    coarse_dt_s,
+    settle_s,
+    Kc,
+    Kv,
+    G,
+    K,
+    Q,
+    P_br,
+    P_cab,
+    B,
+    I_fixed,
+    I_dc_avg,
+    pre_sums,
+    pre_S,
+    pre_m,
+    pre_g,
+    max_passes,
+    tol,
+    out,
+):
+    """One periodic period from the cached unchanged part: sums by phase into ``out``.
+
+    The move home (``h_*``: transposed β = 1 split (n, N_h) and instants, see
+    :func:`sums_split_scaled`) runs at β from the end state (pre_S, pre_m, pre_g) of
+    the unchanged part, whose sums from an idle bus are ``pre_sums``; then the
+    wait at home on :func:`wait_nodes` (t_end .. period_end, brakes closing at
+    ``t_close``) holding ``tau_hold`` (n,) (:func:`sums_hold`). The end state,
+    rebased, is the next start: if it differs from the start (by more than
+    ``tol`` J or in the chopper state), the unchanged part (``p_*``: (N_p, n)
+    split at β = 1 and its steps) runs from it beside the idle-start run until
+    the two meet (:func:`sums_merge`) and is corrected by the difference — or,
+    if they never meet, replaced and the period iterated (at most
+    ``max_passes``). This is CellRobot.energy's loop, operation for operation.
+
+    ``out`` (5, N_SUMS): rows ROW_PRE, ROW_HOME, ROW_HOLD, ROW_OFF, ROW_TOTAL
+    (= ((pre + home) + hold) + off). Returns (status, start (S, m, γ_D), end
+    (S, m, γ_D)): PERIODIC, or NOT_PERIODIC after ``max_passes``.
+    """
+    n_sums = out.shape[1]
+    N_p = p_tau_I.shape[0]
+    nodes = wait_nodes(t_end, period_end, dt_s, coarse_dt_s, settle_s, t_close)
+    pre = out[ROW_PRE]
+    home = out[ROW_HOME]
+    hold = out[ROW_HOLD]
+    off = out[ROW_OFF]
+    for k in range(n_sums):
+        pre[k] = pre_sums[k]
+    eS, em, eg = pre_S, pre_m, pre_g  # the end of the unchanged part
+    sS, sm, sg = 0.0, 0.0, 0  # the start of the period: first the idle bus
+    a = np.empty(n_sums)
+    b = np.empty(n_sums)
+    rS, rm, rg = sS, sm, sg
+    status = NOT_PERIODIC
+    for _ in range(max_passes):
+        home[:] = 0.0
+        S, m, g = sums_split_scaled(
+            h_tau_I,
+            h_tau_g,
+            h_qd,
+            h_t,
+            beta,
+            t_end,
+            Kc,
+            Kv,
+            G,
+            K,
+            I_fixed,
+            Q,
+            I_dc_avg,
+            P_br,
+            P_cab,
+            B,
+            eS,
+            em,
+            eg,
+            home,
+        )
+        hold[:] = 0.0
+        off[:] = 0.0
+        S, m, g = sums_hold_fast(
+            tau_hold, nodes, t_close, K, I_fixed, Q, I_dc_avg, P_br, P_cab, B, S, m, g, hold, off
+        )
+        rS, rm, rg = _rebase(S, m, g)  # the end of the period, as the next start
+        if _same_charge(rS, rm, rg, sS, sm, sg, tol):
+            status = PERIODIC
+            break
+        sS, sm, sg = rS, rm, rg
+        a[:] = 0.0
+        b[:] = 0.0
+        j, S, m, g = sums_merge(
+            p_tau_I,
+            p_tau_g,
+            p_qd,
+            p_dt,
+            1.0,
+            Kc,
+            Kv,
+            G,
+            K,
+            I_fixed,
+            Q,
+            I_dc_avg,
+            P_br,
+            P_cab,
+            B,
+            sS,
+            sm,
+            sg,
+            0.0,
+            0.0,
+            0,
+            a,
+            b,
+        )
+        if j < N_p:  # merged at sample j: the rest is the cached run
+            for k in range(n_sums):
+                pre[k] = pre_sums[k] + (a[k] - b[k])
+            status = PERIODIC
+            break
+        for k in range(n_sums):  # never merged: iterate the whole period
+            pre[k] = a[k]
+        eS, em, eg = S, m, g
+    for k in range(n_sums):
+        out[ROW_TOTAL, k] = pre[k] + home[k] + hold[k] + off[k]
+    return status, sS, sm, sg, rS, rm, rg
