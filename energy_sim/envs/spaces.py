@@ -112,9 +112,10 @@ class ActionMap:
             raise ParameterError(
                 f"action: shape {a.shape}, expected {self.shape} ({', '.join(self.names)})"
             )
-        bad = ~((a >= -1.0) & (a <= 1.0))  # NaN compares False: caught here too
-        clipped = bool(bad.any())
+        # NaN compares False: caught here too (a Python loop: faster than numpy for a few)
+        clipped = not all(-1.0 <= v <= 1.0 for v in a.ravel().tolist())
         if clipped:
+            bad = ~((a >= -1.0) & (a <= 1.0))
             if self.invalid == "raise":
                 i = int(np.flatnonzero(bad)[0])
                 raise ParameterError(

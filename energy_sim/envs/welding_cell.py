@@ -14,6 +14,7 @@ import hashlib
 import math
 import os
 from collections import OrderedDict
+from operator import attrgetter
 from pathlib import Path
 from typing import Any, Literal
 
@@ -48,6 +49,7 @@ BRAKE_DELAY_RANGE_S = (T_MIN_S, 30.0)
 _CACHE_SIZE = 4
 _SETUPS: OrderedDict[tuple[str, str], CellSetup] = OrderedDict()
 _LEDGER_FIELDS = tuple(f.name for f in dataclasses.fields(EnergyLedger))
+_ledger_values = attrgetter(*_LEDGER_FIELDS)
 #: Periods remembered per cell: a policy that repeats its action (a deterministic policy
 #: on the nominal cell, a scheduler) evaluates the physics once.
 MEMO_SIZE = 4096
@@ -249,6 +251,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         self._cell: Cell | None = None
         self._memo: dict = {}
         self._timing_obs = np.zeros((n, len(OBS_COLUMNS) - 1))
+        self._obs = np.zeros((n, len(OBS_COLUMNS)))
         self._last_kJ = np.zeros(n)
 
     # --- public helpers ---------------------------------------------------------------
@@ -305,37 +308,45 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         n = self.n_robots
         beta = x[:n]
         T_b = x[n:] if self.brake_action else self._T_b.copy()
-        tm = cell.timing
-        runs = [self._energy(k, float(beta[k]), float(T_b[k])) for k in range(n)]
-        parts = exact_parts(np.array([r.parts for r in runs]) / -1000.0)  # (n, 4) kJ
-        period = np.array([r.period_s for r in runs])
-        late = np.array([r.forbidden for r in runs])
-        nominal = tm.t_gc_s + tm.t_t_s
-        excess = float(np.max(period[late]) - nominal) if late.any() else 0.0
-        penalty = float(exact_parts(-self.late_penalty_kJ_per_s * excess)) + 0.0  # no -0.0
+        values = zip(beta.tolist(), T_b.tolist(), strict=True)
+        runs = [self._energy(k, b, T) for k, (b, T) in enumerate(values)]
+        # (n, 4) kJ: the phases of every robot; parts_T (4, n) for the info arrays
+        flat = np.array([p for r in runs for p in r.parts]).reshape(n, len(ROBOT_PARTS))
+        parts = exact_parts(flat / -1000.0)
+        parts_T = parts.T.copy()
+        periods = [r.period_s for r in runs]
+        lates = [r.forbidden for r in runs]
+        nominal = self._nominal_s
+        violation = any(lates)
+        excess = penalty = 0.0  # on time (or no penalty): exactly 0, never -0.0
+        if violation:
+            late_periods = [p for p, late in zip(periods, lates, strict=True) if late]
+            excess = float(max(late_periods) - nominal)
+            if excess != 0.0 and self.late_penalty_kJ_per_s != 0.0:
+                penalty = float(exact_parts(-self.late_penalty_kJ_per_s * excess)) + 0.0
         energy = -parts.sum(axis=1)  # exact (multiples of 2^-36)
         reward = float(parts.sum() + penalty)
-        violation = bool(late.any())
+        ledger = np.array([_ledger_values(r.ledger) for r in runs]).T.copy()  # (fields, n)
         info = {
             "beta": beta.copy(),
             "T_b_s": T_b.copy(),
             "action_clipped": clipped,
             "reward_parts_kJ": {
-                **{p: parts[:, j].copy() for j, p in enumerate(ROBOT_PARTS)},
+                **dict(zip(ROBOT_PARTS, parts_T, strict=True)),
                 "late_penalty": penalty,
             },
             "energy_kJ": energy,
             "cell_energy_kJ": float(energy.sum()),
-            "ledger_J": {f: np.array([getattr(r.ledger, f) for r in runs]) for f in _LEDGER_FIELDS},
-            "period_s": period,
-            "late": late,
+            "ledger_J": dict(zip(_LEDGER_FIELDS, ledger, strict=True)),
+            "period_s": np.array(periods),
+            "late": np.array(lates),
             "brake_cycles": np.array([r.brake_cycles for r in runs]),
-            "cycle_time_s": float(period.max()) if violation else nominal,
+            "cycle_time_s": max(periods) if violation else nominal,
             "nominal_cycle_time_s": nominal,
             "cycle_time_excess_s": excess,
             "cycle_time_violation": violation,
-            "t_gc_s": tm.t_gc_s,
-            "t_t_s": tm.t_t_s,
+            "t_gc_s": self._t_gc_s,
+            "t_t_s": cell.timing.t_t_s,
         }
         self._last_kJ = energy.copy()
         if self.variability.enabled and self.variability.resample == "cycle":
@@ -379,6 +390,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         tm = cell.timing
         self._cell = cell
         self._memo = {}
+        self._t_gc_s = tm.t_gc_s
+        self._nominal_s = tm.t_gc_s + tm.t_t_s  # the cycle time t_gc + t_t [s]
         self._timing_obs = np.column_stack(
             [
                 [r.t_c_s for r in tm.robots],
@@ -389,10 +402,12 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                 np.full(self.n_robots, tm.t_t_s),
             ]
         )
+        self._obs = np.column_stack([self._timing_obs, np.zeros(self.n_robots)])  # (n, 7)
 
     def _observe(self) -> np.ndarray:
-        obs = np.column_stack([self._timing_obs, self._last_kJ]).astype(np.float32)
-        return np.minimum(obs, self._obs_high)
+        self._obs[:, -1] = self._last_kJ
+        obs = self._obs.astype(np.float32)  # a new array every call
+        return np.minimum(obs, self._obs_high, out=obs)
 
     def _observation_high(self, beta_lo: float, T_hi: float) -> np.ndarray:
         """Finite upper bounds of the observation (n, 7): the variability's extremes."""
