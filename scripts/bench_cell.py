@@ -7,6 +7,9 @@ Loads ``scenarios/welding_cell.yaml`` and measures, in one run:
 * ``Cell.energy`` (the fast evaluation: only the move home at β and the wait at
   home, from the cached unchanged part and the periodic DC-bus state), median
   over random (robot, β, T_b) (target: <= 0.5 ms);
+* the same periods stage by stage (``CellRobot._energy_stages``: one compiled
+  call per stage and pass, the path before the fused kernel), and that both
+  give every field of ``PeriodEnergy`` bit for bit;
 * the whole-trace evaluation of the same periods (``CellRobot.period``);
 * the naive evaluation: Ruckig re-plans the program at β, MuJoCo splits it
   again, the whole drive chain runs (``CellRobot.period_direct``) (target: >= 100x
@@ -97,12 +100,20 @@ def main() -> None:
         cell.energy(k, 1.0, 20.0)
     draws = _draws(cell, args.samples, args.seed)
     fast_t, fast_e = _timed(cell.energy, draws)
+    for r in cell.robots:  # warm-up of the reference path
+        r._energy_stages(1.0, 20.0, cell.timing)
+    stages_t, stages = _timed(
+        lambda k, b, T: cell.robots[k]._energy_stages(b, T, cell.timing), draws
+    )
+    fused = [cell.period(*args) for args in draws]
+    identical = sum(a == b for a, b in zip(fused, stages, strict=True))
     full_t, full_e = _timed(lambda k, b, T: cell.robots[k].period(b, T, cell.timing).E_J, draws)
     naive_draws = draws[: args.naive]
     naive_t, naive_e = _timed(
         lambda k, b, T: cell.robots[k].period_direct(b, T, cell.timing).E_J, naive_draws
     )
     fast_med = statistics.median(fast_t)
+    stages_med = statistics.median(stages_t)
     full_med = statistics.median(full_t)
     naive_med = statistics.median(naive_t)
     d_full = max(abs(a / b - 1) for a, b in zip(fast_e, full_e, strict=True))
@@ -112,7 +123,7 @@ def main() -> None:
     study = run_cell_study(cell, setup.settings.grid_step)
     t_study = time.perf_counter() - t0
     t0 = time.perf_counter()
-    ref = run_cell_study(_FullTrace(cell), setup.settings.grid_step)
+    ref = run_cell_study(_FullTrace(cell), setup.settings.grid_step, verify=False)
     t_ref = time.perf_counter() - t0
     d_beta = max(
         abs(a.beta_opt[T].beta - b.beta_opt[T].beta)
@@ -129,6 +140,10 @@ def main() -> None:
         f"{'Cell.energy (move home + wait, cached rest)':<58} {fast_med * 1e3:8.3f} ms {1:>7.0f}x"
     )
     print(
+        f"{'the same, stage by stage (the path before the fused kernel)':<58} "
+        f"{stages_med * 1e3:8.3f} ms {stages_med / fast_med:>7.1f}x"
+    )
+    print(
         f"{'CellRobot.period (whole trace, periodic bus)':<58} {full_med * 1e3:8.3f} ms "
         f"{full_med / fast_med:>7.0f}x"
     )
@@ -142,6 +157,10 @@ def main() -> None:
         f"naive >= 100x: {'OK' if naive_med >= 100 * fast_med else 'MISSED'}"
     )
     print(f"  same energies: fast vs whole trace {d_full:.1e}, fast vs naive {d_naive:.1e} (rel)")
+    print(
+        f"  fused = stage by stage, every PeriodEnergy field bit for bit: {identical} of "
+        f"{len(draws)} periods"
+    )
     print(
         f"O1-O6 study: {t_study:.3f} s ({study.evaluations} evaluations; target <= 1 s: "
         f"{'OK' if t_study <= 1.0 else 'MISSED'}); with whole-trace energies {t_ref:.2f} s "

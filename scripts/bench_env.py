@@ -4,8 +4,10 @@ Targets: WeldingCell-v0 >= 1000 steps/s (goal >= 2000), CartesianAxis-v0 >= 5000
 Each case steps a random policy (a seeded action sequence drawn beforehand) and
 reports the median rate of ``--repeats`` runs. Beside the cell env it times the
 four bare ``CellRobot.energy`` calls of one cycle, so that the env's own
-overhead is the ratio of the two. The machine is shared: figures vary between
-runs; the script prints them and its verdicts and asserts nothing.
+overhead is the ratio of the two, and the same periods evaluated stage by stage
+(the path before the fused kernel, kept as the reference), for the speed-up.
+The machine is shared: figures vary between runs; the script prints them and
+its verdicts and asserts nothing.
 
     python scripts/bench_env.py [--steps 1000] [--repeats 3]
 """
@@ -44,34 +46,53 @@ def rate(env, steps: int, repeats: int, seed: int = 0, new_draws: bool = False) 
     return float(np.median(out))
 
 
-def paired_cell_rates(env, steps: int, repeats: int, seed: int = 0) -> tuple[float, float, float]:
-    """Env steps/s, bare cycles/s (n CellRobot.energy calls) and their ratio, interleaved.
+def paired_cell_rates(env, steps: int, repeats: int, seed: int = 0) -> dict[str, float]:
+    """Env steps/s, bare cycles/s (n CellRobot.energy calls) and the reference, interleaved.
 
-    The same β per cycle for both (uniform over the action range, T_b = 5 s);
-    each repeat times the env, then the bare calls, so that both see the same
-    load; the medians over the repeats are returned.
+    The same β per cycle for all three (uniform over the action range, T_b = 5 s);
+    each repeat times the env, then the bare fused calls, then the same periods
+    stage by stage (``CellRobot._energy_stages``: one compiled call per stage and
+    pass, the evaluation before the fused kernel), so that all see the same load.
+    Returns the medians over the repeats, and of the per-repeat ratios.
     """
     rng = np.random.default_rng(seed)
     cell = env.base_cell
     tm, robots = cell.timing, cell.robots
     env.reset(seed=seed)
     env.step(env.action_space.sample())
-    env_rates, bare_rates = [], []
+    for r in robots:  # warm-up of the reference path's kernels
+        r._energy_stages(1.0, 5.0, tm)
+    env_rates, bare_rates, ref_rates = [], [], []
     for _ in range(repeats):
         actions = rng.uniform(-1, 1, (steps, env.n_robots)).astype(np.float32)  # new ones
-        betas = np.array([env.applied_values(a)[: env.n_robots] for a in actions])
+        betas = np.array([env.applied_values(a)[: env.n_robots] for a in actions]).tolist()
         env.reset(seed=seed)
         t = time.perf_counter()
         for a in actions:
             env.step(a)
         env_rates.append(steps / (time.perf_counter() - t))
-        t = time.perf_counter()
-        for b in betas:
-            for k, r in enumerate(robots):
-                r.energy(float(b[k]), 5.0, tm)
-        bare_rates.append(steps / (time.perf_counter() - t))
-    ratio = float(np.median(np.array(bare_rates) / np.array(env_rates)))
-    return float(np.median(env_rates)), float(np.median(bare_rates)), ratio
+        for fn, rates in ((_fused, bare_rates), (_stages, ref_rates)):
+            t = time.perf_counter()
+            for b in betas:
+                for k, r in enumerate(robots):
+                    fn(r, b[k], tm)
+            rates.append(steps / (time.perf_counter() - t))
+    e, b, r = (np.array(x) for x in (env_rates, bare_rates, ref_rates))
+    return {
+        "env": float(np.median(e)),
+        "bare": float(np.median(b)),
+        "reference": float(np.median(r)),
+        "overhead": float(np.median(b / e)) - 1.0,
+        "speedup": float(np.median(b / r)),
+    }
+
+
+def _fused(robot, beta, tm):
+    return robot.energy(beta, 5.0, tm)
+
+
+def _stages(robot, beta, tm):
+    return robot._energy_stages(beta, 5.0, tm)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,7 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     steps, rep = max(args.steps, 1), max(args.repeats, 1)
     cell = gym.make("energy_sim/WeldingCell-v0").unwrapped
-    r_env, bare, ratio = paired_cell_rates(cell, steps, rep)
+    paired = paired_cell_rates(cell, steps, rep)
+    r_env, bare = paired["env"], paired["bare"]
     print(f"{'case':58s} {'steps/s':>10s}  verdict")
 
     def verdict(r: float) -> str:
@@ -93,7 +115,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'WeldingCell-v0, beta (T_b = 5 s)':58s} {r_env:10.0f}  {verdict(r_env)}")
     print(
         f"{'  physics alone: 4 CellRobot.energy per cycle':58s} {bare:10.0f}  "
-        f"env overhead {100 * (ratio - 1):.0f} % of the physics (paired runs)"
+        f"env overhead {100 * paired['overhead']:.0f} % of the physics (paired runs)"
+    )
+    print(
+        f"{'  the same periods stage by stage (before the fused kernel)':58s} "
+        f"{paired['reference']:10.0f}  fused kernel {paired['speedup']:.1f}x faster (paired runs)"
     )
     const = gym.make("energy_sim/WeldingCell-v0").unwrapped
     const.reset(seed=0)
