@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from energy_sim.cell import period as period_module
-from energy_sim.cell.period import IDLE_BUS
+from energy_sim.cell.period import IDLE_BUS, Cell, CellRobot
 from energy_sim.cell.retime import standstill_durations
 from energy_sim.drive import kernels
 from energy_sim.dynamics.inverse import SplitTorques
@@ -131,3 +131,15 @@ def test_bad_override_is_rejected_as_before(cell, beta):
         r.energy(beta, 5.0, tm)
     with pytest.raises(ParameterError, match=r"T_b_s = -1.0 s: must be >= 0"):
         r.energy(0.5, -1.0, tm)
+
+
+@pytest.mark.parametrize(("dt_s", "coarse_s"), [(2e-3, None), (1e-3, 1e-3)])
+def test_fused_period_on_other_sampling(cell, dt_s, coarse_s):
+    """Another move step, standstills at the fine step throughout (None, or coarse = fine)."""
+    ref = cell.robots[2]
+    r = CellRobot(ref.name, ref.params, ref.program, dt_s, coarse_s, max_samples=None)
+    tm = Cell([cell.robots[0], r], 4.0).timing
+    for beta, T_b in [(1.0, 0.1), (0.5, 5.0), (0.31, math.inf), (0.1, 0.0)]:
+        fused = r.energy(beta, T_b, tm)
+        assert fused == r._energy_stages(beta, T_b, tm), (beta, T_b)
+        assert fused.E_J == pytest.approx(r.period(beta, T_b, tm).E_J, rel=1e-9)
