@@ -29,8 +29,10 @@ Then only the move home and the wait at home depend on (β, T_b).
 cached reference split by the β identity (Meike (37)), the wait as a constant
 holding load — from the cached bus state at the end of the unchanged part, and
 corrects the unchanged part for the periodic start state only as long as the
-two trajectories differ. :meth:`CellRobot.period` computes the same period as
-one whole trace (for reports and trace files); both agree to ~1e-12.
+two trajectories differ, all in one compiled call
+(:func:`energy_sim.drive.kernels.period_sums`, docs/derivations.md §8).
+:meth:`CellRobot.period` computes the same period as one whole trace (for
+reports and trace files); both agree to ~1e-12.
 """
 
 from __future__ import annotations
