@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
+import numpy as np
+
 from energy_sim.exceptions import ParameterError
 
 #: ``__pydantic_config__`` of every parameter dataclass: unknown keys are errors.
@@ -55,6 +57,35 @@ def check_vector(name: str, value: Iterable[float], size: int | None, unit: str 
         what = f"{size} finite numbers" if size is not None else "finite numbers"
         raise ParameterError(f"{name} = {value!r}: must be {what} [{unit}]")
     return out
+
+
+def check_inertia(name: str, value: Iterable[float]) -> tuple:
+    """A rigid body's inertia about its CoM [kg m²]: (Ixx, Iyy, Izz) or, full, (Ixx, Iyy,
+    Izz, Ixy, Ixz, Iyz) in MuJoCo's ``fullinertia`` order; principal moments > 0 and
+    satisfying the triangle inequality (A + B >= C). Returns the tuple of floats.
+    """
+    n = len(value) if isinstance(value, tuple | list) else 0
+    if n not in (3, 6):
+        raise ParameterError(
+            f"{name} = {value!r}: must be 3 (diagonal) or 6 (full) numbers [kg m^2]"
+        )
+    inertia = check_vector(name, value, n, "kg m^2")
+    principal = np.linalg.eigvalsh(inertia_matrix(inertia))
+    a, b, c = np.sort(principal)
+    if a <= 0 or a + b < c * (1.0 - 1e-9):
+        raise ParameterError(
+            f"{name} = {inertia!r}: principal moments {tuple(np.round(principal, 6))} "
+            "must be > 0 and satisfy the triangle inequality (A + B >= C)"
+        )
+    return inertia
+
+
+def inertia_matrix(inertia: tuple) -> np.ndarray:
+    """3×3 inertia matrix of (Ixx, Iyy, Izz) or (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) [kg m²]."""
+    if len(inertia) == 3:
+        return np.diag(inertia)
+    ixx, iyy, izz, ixy, ixz, iyz = inertia
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
 def _check(name: str, value: float, unit: str, ok, rule: str) -> float:

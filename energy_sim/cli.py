@@ -57,7 +57,9 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
     import numpy as np
     from tqdm import tqdm
 
+    from energy_sim.cell.forward import forward_axis_columns
     from energy_sim.cell.study import BRAKE_DELAYS_S, decomposition
+    from energy_sim.cell.timing import STRATEGIES
     from energy_sim.io.traces import write_trace_csv
     from energy_sim.report.cell import (
         format_tables,
@@ -69,8 +71,9 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
 
     spec = scenario.spec
     names = list(spec.robots)
+    n_forward = len(STRATEGIES) if spec.dynamics == "forward" else 0  # forward runs
     bar = tqdm(
-        total=len(names) * (1 + len(BRAKE_DELAYS_S)) + 1,
+        total=len(names) * (1 + len(BRAKE_DELAYS_S)) + 1 + n_forward,
         disable=quiet,
         desc="welding cell",
         unit="step",
@@ -103,6 +106,13 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
                 write_trace_csv(
                     tmp / f"trace_{rs.name}_{strat}.csv", run.trace, cell.axis_columns(j, run)
                 )
+                if study.forward:  # dynamics: forward — the simulated period beside it
+                    fwd = study.forward[strat][j]
+                    write_trace_csv(
+                        tmp / f"trace_{rs.name}_{strat}_forward.csv",
+                        fwd.trace,
+                        forward_axis_columns(cell, j, fwd),
+                    )
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
     return report
 

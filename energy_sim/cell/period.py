@@ -169,7 +169,7 @@ class CellRobot:
         self.plan = self.robot.plan(program, home_override=1.0)
         s = self.plan.sample(dt_s, standstill_dt_s=standstill_dt_s)
         self.motion = s
-        self.split = self.robot.dynamics.split(s.q, s.qd, s.qdd)
+        self.split = self.robot.split(self.plan, s)  # piece by piece if the load changes
         tm = self.plan.timings()
         try:
             self.timing = RobotTiming(tm.t_c, tm.t_h)
@@ -288,7 +288,8 @@ class CellRobot:
         p = self.robot.plan(self.program, home_override=beta)
         s = p.sample(self.dt_s, standstill_dt_s=self.standstill_dt_s)
         prog = s.segment >= 0
-        split = self.robot.dynamics.split(s.q[prog], s.qd[prog], s.qdd[prog])  # MuJoCo again
+        piece = p.payload_index(s.segment[prog])
+        split = self.robot.split_pieces(p, piece, s.q[prog], s.qd[prog], s.qdd[prog])  # MuJoCo
         loads = motor_loads(
             joint_loads(split, s.qd[prog], self.params.friction), s.qd[prog], self.robot.gear
         )
@@ -301,7 +302,8 @@ class CellRobot:
             t_wait = np.array([t_end])
         t = np.concatenate([s.t[prog], t_wait])
         n = len(t_wait)
-        hold = self.robot.dynamics.split(s.q[-1:], np.zeros((1, 6)), np.zeros((1, 6)))
+        last = p.payload_index(s.segment[-1:])  # at home with the last load
+        hold = self.robot.split_pieces(p, last, s.q[-1:], np.zeros((1, 6)), np.zeros((1, 6)))
         tau = np.concatenate([loads.tau_m, np.repeat(hold.tau_g / self.robot.gear, n, axis=0)])
         omega = np.concatenate([loads.omega_m, np.zeros((n, 6))])
         return self._drive_trace(parts, T_b_s, t_end, t, tau, omega, self._cached_avg(cell))
@@ -327,6 +329,10 @@ class CellRobot:
     # --- the fast evaluation ------------------------------------------------------------
 
     def _cached_avg(self, cell: CellTiming) -> AverageCurrents:
+        return self._cached(cell).avg
+
+    def fan_currents(self, cell: CellTiming) -> AverageCurrents:
+        """The average currents of Meike (22)/(33) every period uses: the O1 cycle's."""
         return self._cached(cell).avg
 
     def _cached(self, cell: CellTiming) -> _Cache:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,11 @@ from energy_sim.cell.timing import (
 )
 from energy_sim.checks import SCHEMA_CONFIG, check_positive
 from energy_sim.exceptions import ParameterError
+
+if TYPE_CHECKING:
+    from energy_sim.cell.forward import ForwardPeriod
+    from energy_sim.cell.layout import RobotPlacement
+    from energy_sim.robot.forward import ForwardSettings
 
 #: The β_opt search refines this many of the coarse grid's lowest local minima,
 #: each on a 0.5 % grid first (Meike (51) "to a resolution of 0.5 % or better").
@@ -71,6 +77,8 @@ class CellStudy:
     t_t_s: float
     robots: list[RobotStudy]
     evaluations: int
+    #: per strategy, every robot's period simulated forward (dynamics: forward)
+    forward: dict[str, tuple[ForwardPeriod, ...]] = field(default_factory=dict)
 
     def cell_energy_J(self, strategy: str) -> float:
         return sum(r.runs[strategy].E_J for r in self.robots)
@@ -116,15 +124,23 @@ class StudySettings:
 
 @dataclass
 class CellSetup:
-    """A cell ready to study (what a ``welding_cell`` scenario builds)."""
+    """A cell ready to study (what a ``welding_cell`` scenario builds).
+
+    With ``forward`` settings (``dynamics: forward``), every strategy's chosen
+    (β, T_b) per robot is then simulated forward (:mod:`energy_sim.cell.forward`)
+    at the physics step ``dt_s``, the robots at ``placements``.
+    """
 
     cell: Cell
     settings: StudySettings = field(default_factory=StudySettings)
+    forward: ForwardSettings | None = None
+    placements: tuple[RobotPlacement, ...] | None = None
+    dt_s: float = 1e-3  #: physics step of the forward runs [s]
 
     def run(self, progress: Callable[[str], None] | None = None) -> CellStudy:
-        """:func:`run_cell_study` with this setup's settings."""
+        """:func:`run_cell_study` with this setup's settings (then the forward runs)."""
         s = self.settings
-        return run_cell_study(
+        study = run_cell_study(
             self.cell,
             s.grid_step,
             production_h_per_year=s.production_h_per_year,
@@ -133,6 +149,33 @@ class CellSetup:
             progress=progress,
             workers=s.workers,
         )
+        if self.forward is not None:
+            study.forward = run_forward_strategies(
+                self.cell, study, self.forward, self.dt_s, self.placements, progress
+            )
+        return study
+
+
+def run_forward_strategies(
+    cell: Cell,
+    study: CellStudy,
+    settings: ForwardSettings,
+    dt_s: float = 1e-3,
+    placements: tuple[RobotPlacement, ...] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, tuple[ForwardPeriod, ...]]:
+    """Each strategy of ``study`` (O1-O6) with its (β, T_b) per robot, run forward."""
+    from energy_sim.cell.forward import CellForward
+
+    forward = CellForward(cell, settings, dt_s, placements)
+    out = {}
+    for s in STRATEGIES:
+        runs = [r.runs[s.name] for r in study.robots]
+        out[s.name] = forward.run([e.beta for e in runs], [e.T_b_s for e in runs])
+        if progress:
+            total = sum(p.E_J for p in out[s.name])
+            progress(f"forward {s.name}: {total / 1e3:.1f} kJ")
+    return out
 
 
 def run_cell_study(

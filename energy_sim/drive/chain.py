@@ -427,6 +427,21 @@ class DriveBank:
         self, tau_m_Nm: ArrayLike, omega_m_rad_s: ArrayLike, gamma_br: ArrayLike
     ) -> BankSample:
         """Advance every robot one Δt: torques, speeds (R, n) [N·m, rad/s], brakes (R,) 0/1."""
+        self._advance(*self._inputs(tau_m_Nm, omega_m_rad_s, gamma_br), self._a, self._s)
+        return self._sample
+
+    def on_step(
+        self, t_s: float, tau_m_Nm: ArrayLike, omega_m_rad_s: ArrayLike, gamma_br: ArrayLike
+    ) -> Array:
+        """The forward simulation's step hook (``energy_sim.dynamics.forward.StepHook``).
+
+        One :meth:`step` of Δt from ``t_s`` [s]; returns every robot's P_ac (R,) [W]
+        (the bank's buffer: the next step overwrites it).
+        """
+        return self.step(tau_m_Nm, omega_m_rad_s, gamma_br).P_ac
+
+    def _inputs(self, tau_m_Nm, omega_m_rad_s, gamma_br) -> tuple[Array, Array, NDArray]:
+        """The step's inputs checked: (R, n), (R, n) floats and (R,) booleans."""
         R, n = self.n_robots, self.n_axes
         tau = np.asarray(tau_m_Nm, dtype=float)
         omega = np.asarray(omega_m_rad_s, dtype=float)
@@ -436,12 +451,16 @@ class DriveBank:
                 f"tau_m, omega_m, gamma_br: expected shapes ({R}, {n}), ({R}, {n}), ({R},), "
                 f"got {tau.shape}, {omega.shape}, {on.shape}"
             )
-        if not (np.isfinite(tau).all() and np.isfinite(omega).all()):
+        if not kernels.all_finite(tau, omega):
             raise DriveError("tau_m, omega_m: contain NaN or inf")
         if on.dtype != bool:
             if not np.isin(on, (0, 1)).all():
                 raise DriveError(f"gamma_br = {on.tolist()!r}: every value must be 0 or 1")
             on = on.astype(bool)
+        return tau, omega, on
+
+    def _advance(self, tau: Array, omega: Array, on: NDArray, a_out: Array, s_out: Array) -> None:
+        """One compiled step writing into ``a_out`` (10, R, n) and ``s_out`` (16, R)."""
         self.steps += 1
         kernels.step_bank(
             tau,
@@ -462,10 +481,9 @@ class DriveBank:
             self._S,
             self._m,
             self._g,
-            self._a,
-            self._s,
+            a_out,
+            s_out,
         )
-        return self._sample
 
 
 class DriveChain:

@@ -617,3 +617,15 @@ def step_bank(
         s_out[13, r] = 1.0 if on[r] else 0.0
         s_out[14, r] = gD
         s_out[15, r] = Idc_avg
+
+
+@njit(cache=True)
+def all_finite(a, b):
+    """True if every value of the arrays ``a`` and ``b`` (any shape) is finite."""
+    for x in a.ravel():
+        if not math.isfinite(x):
+            return False
+    for x in b.ravel():
+        if not math.isfinite(x):
+            return False
+    return True

@@ -87,6 +87,22 @@ class InverseDynamics:
             self._evaluate(q[s:e], qd[s:e], qdd[s:e], tau_I[s:e], tau_g[s:e])
         return SplitTorques(tau_I, tau_g)
 
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """τ_g = g(q) + e(q) (N, nv) [N·m] at poses ``q`` (N, nq): the split's τ_g alone."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        if q.ndim != 2 or q.shape[1] != self._m.nq:
+            raise ParameterError(f"q shape {q.shape}: need (N, {self._m.nq})")
+        tau_g = np.empty((len(q), self.nv))
+        c = self.chunk
+        for s in range(0, len(q), self.chunk):
+            e = min(s + self.chunk, len(q))
+            k = e - s
+            self._qpos[c : c + k] = q[s:e]
+            self._qvel[c : c + k] = 0.0
+            self._batch.forward(np.arange(c, c + k), stage=_VEL)
+            tau_g[s:e] = self._bias[c : c + k] - self._passive[c : c + k]
+        return tau_g
+
     def _evaluate(self, q, qd, qdd, tau_I, tau_g) -> None:
         k = len(q)
         c = self.chunk

@@ -17,6 +17,14 @@ are sampled at the nodes of their β = 1 reference mapped through t = t'/β
 (n = ceil(D·β/dt), real step ≤ dt/β), so that their loads at any β follow
 from the reference split by arithmetic (Meike (37)), sample for sample.
 Zero-length moves (to the pose the robot is at) get no samples.
+
+A ``payload`` step (pick or place) changes the load at the flange at the
+instant it stands in the program; it takes no time and must directly follow a
+standstill, so that the robot is at rest when the load changes. Each segment
+carries the index of the payload it moves (0: the robot's own, k: the k-th
+payload step), which the robot layer turns into the MuJoCo model of the piece.
+:meth:`ProgramPlan.motion_at` evaluates the program at arbitrary instants (the
+uniform grid of a forward simulation).
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG, check_positive, check_vector
+from energy_sim.checks import SCHEMA_CONFIG, check_inertia, check_positive, check_vector
 from energy_sim.exceptions import ParameterError, TrajectoryError
 from energy_sim.motion.trajectory import AxisLimits, PtpMove, check_override, plan_ptp
 
@@ -82,7 +90,33 @@ class HomeStep:
         object.__setattr__(self, "override", check_override(self.override))
 
 
-Step = PtpStep | StandstillStep | HomeStep
+@dataclass(frozen=True)
+class PayloadStep:
+    """The load at the flange changes here (a part picked or placed); takes no time.
+
+    The new load replaces the whole payload (gripper + part): ``mass_kg`` [kg],
+    ``com_m`` [m] in the flange frame, ``inertia_kg_m2`` [kg m²] about the CoM in
+    flange axes, (Ixx, Iyy, Izz) or (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) — the fields of
+    :class:`energy_sim.robot.kr210.PayloadParams`. It must directly follow a
+    standstill: the robot is at rest when the load changes.
+    """
+
+    __pydantic_config__ = SCHEMA_CONFIG
+
+    mass_kg: float
+    com_m: tuple[float, float, float]
+    inertia_kg_m2: tuple[float, ...]
+    type: Literal["payload"] = "payload"
+
+    def __post_init__(self) -> None:
+        check_positive("mass_kg", self.mass_kg, "kg")
+        object.__setattr__(self, "com_m", check_vector("com_m", self.com_m, 3, "m"))
+        object.__setattr__(
+            self, "inertia_kg_m2", check_inertia("inertia_kg_m2", self.inertia_kg_m2)
+        )
+
+
+Step = PtpStep | StandstillStep | HomeStep | PayloadStep
 STANDSTILL_KINDS = ("process", "wait")
 
 
@@ -113,9 +147,14 @@ class ProgramSpec:
         if not self.steps or self.steps[-1].type != "home":
             raise ParameterError("steps: the program must end with a step of type 'home'")
         for i, step in enumerate(self.steps):
-            if not isinstance(step, PtpStep | StandstillStep | HomeStep):
+            if not isinstance(step, PtpStep | StandstillStep | HomeStep | PayloadStep):
                 raise ParameterError(
-                    f"steps[{i}] = {step!r}: must be a ptp, standstill or home step"
+                    f"steps[{i}] = {step!r}: must be a ptp, standstill, payload or home step"
+                )
+            if step.type == "payload" and (i == 0 or self.steps[i - 1].type != "standstill"):
+                raise ParameterError(
+                    f"steps[{i}]: a payload step must directly follow a standstill (the robot "
+                    "picks or places at rest)"
                 )
             if step.type == "home" and i != len(self.steps) - 1:
                 raise ParameterError(f"steps[{i}]: only the last step may be of type 'home'")
@@ -139,7 +178,12 @@ class ProgramSpec:
             raise ParameterError(
                 f"{unknown[0]}: unknown key; allowed keys: poses_deg, home_pose, steps"
             )
-        kinds = {"ptp": PtpStep, "standstill": StandstillStep, "home": HomeStep}
+        kinds = {
+            "ptp": PtpStep,
+            "standstill": StandstillStep,
+            "payload": PayloadStep,
+            "home": HomeStep,
+        }
         steps = []
         for i, step in enumerate(data.get("steps", ())):
             kind = kinds.get(step.get("type")) if isinstance(step, Mapping) else None
@@ -183,6 +227,8 @@ class Segment:
     #: part of the move home (every move after the last standstill), scaled by ``beta``
     home_move: bool = False
     beta: float = 1.0  # the move home's override β (1 outside it)
+    #: the load carried: 0 the robot's own payload, k the k-th payload step of the program
+    payload: int = 0
 
     @property
     def duration_s(self) -> float:
@@ -222,11 +268,16 @@ class Motion(NamedTuple):
 
 @dataclass(frozen=True)
 class ProgramPlan:
-    """Timed segments of a program; ``home_reference_s`` is the β = 1 home move time."""
+    """Timed segments of a program; ``home_reference_s`` is the β = 1 home move time.
+
+    ``payloads``: the program's payload steps in order (segment ``payload`` k ≥ 1
+    is ``payloads[k - 1]``); empty if the load never changes.
+    """
 
     segments: tuple[Segment, ...]
     home_pose: np.ndarray
     home_reference_s: float
+    payloads: tuple[PayloadStep, ...] = ()
 
     @property
     def duration_s(self) -> float:
@@ -246,6 +297,51 @@ class ProgramPlan:
     def home_override(self) -> float:
         """The override ratio β of the move home."""
         return self.segments[-1].beta
+
+    def payload_index(self, segment: np.ndarray) -> np.ndarray:
+        """The payload index (0: the robot's own) of each sample's ``segment`` (N,).
+
+        Segment −1 (the hold at home after the program) carries the last load.
+        """
+        idx = np.array([s.payload for s in self.segments] + [self.segments[-1].payload])
+        return idx[np.asarray(segment, dtype=int)]
+
+    def payload_changes(self) -> tuple[tuple[float, int], ...]:
+        """(instant [s], new payload index) of every change of load, in time order."""
+        out, now = [], 0
+        for seg in self.segments:
+            if seg.payload != now:
+                out.append((seg.t_start, seg.payload))
+                now = seg.payload
+        return tuple(out)
+
+    def motion_at(self, t: np.ndarray) -> Motion:
+        """The program's reference at instants ``t`` (N,) [s] (e.g. a uniform grid).
+
+        Unlike :meth:`sample`, the instants need not be segment-aligned: each
+        lies in the segment [t_start, t_end) that contains it, instants from the
+        program end on in the hold at home (segment −1). q̇, q̈ are the analytic
+        values of the moves.
+        """
+        t = np.asarray(t, dtype=float)
+        ends = np.array([s.t_end for s in self.segments])
+        seg_idx = np.searchsorted(ends, t, side="right")  # first segment with t_end > t
+        seg_idx = np.where(seg_idx >= len(self.segments), -1, seg_idx)
+        n, dof = len(t), len(self.home_pose)
+        q = np.broadcast_to(self.home_pose, (n, dof)).copy()
+        qd, qdd = np.zeros((n, dof)), np.zeros((n, dof))
+        stopped = np.ones(n, dtype=bool)
+        for k, seg in enumerate(self.segments):
+            rows = np.flatnonzero(seg_idx == k)
+            if len(rows) == 0:
+                continue
+            if seg.move is None:
+                q[rows] = seg.pose
+            else:
+                q[rows], qd[rows], qdd[rows] = seg.move.evaluate(t[rows] - seg.t_start)
+                stopped[rows] = False
+        in_home = seg_idx == -1
+        return Motion(t, q, qd, qdd, seg_idx, ~in_home, in_home, stopped | in_home)
 
     def table(self) -> list[dict]:
         """The segment table: start, end, kind, move id (for reports and CSV)."""
@@ -375,7 +471,11 @@ def plan(
     segments: list[Segment] = []
     t, here, here_name = 0.0, home, spec.home_pose
     home_reference = 0.0
+    payloads: list[PayloadStep] = []
     for i, step in enumerate(spec.steps):
+        if step.type == "payload":
+            payloads.append(step)  # from here on the robot carries this load
+            continue
         if step.type == "standstill":
             seg = Segment(
                 i,
@@ -387,6 +487,7 @@ def plan(
                 None,
                 here,
                 step.kind,
+                payload=len(payloads),
             )
         else:
             target_name = step.to if step.type == "ptp" else spec.home_pose
@@ -410,11 +511,12 @@ def plan(
                 poses[target_name],
                 home_move=i >= tail,
                 beta=beta,
+                payload=len(payloads),
             )
             here, here_name = poses[target_name], target_name
         segments.append(seg)
         t = seg.t_end
-    return ProgramPlan(tuple(segments), home, home_reference)
+    return ProgramPlan(tuple(segments), home, home_reference, tuple(payloads))
 
 
 def _check_range(name: str, pose: np.ndarray, ranges: np.ndarray) -> None:

@@ -67,7 +67,76 @@ def format_tables(study: CellStudy) -> str:
         lines.append(f"{r.name:<6} " + "  ".join(cells) + f"  [{allowed:.0f}]")
     if any(w.exceeds_limit for r in study.robots for w in r.wear.values()):
         lines.append("  ! exceeds the warranty limit (switching cycles over the brake lifetime)")
+    if study.forward:
+        lines += ["", *format_forward(study)]
     return "\n".join(lines)
+
+
+def format_forward(study: CellStudy) -> list[str]:
+    """The strategies run forward: energies beside the inverse mode, tracking per robot."""
+    runs = study.forward
+    names = [s.name for s in STRATEGIES if s.name in runs]
+    first = runs[names[0]][0].tracking
+    head = f"{'R':<6}" + "".join(f" {n:>17}" for n in names)
+    lines = [
+        f"Forward simulation (MuJoCo step {1e3 * first.timestep_s:.3f} ms, servo "
+        f"{first.bandwidth_hz:g} Hz, damping ratio {first.damping_ratio:g}, loop {first.loop}): "
+        "energy over the cycle [kJ] (deviation from the inverse mode [%])",
+        head,
+        "-" * len(head),
+    ]
+    for k, r in enumerate(study.robots):
+        cells = [runs[n][k] for n in names]
+        lines.append(
+            f"{r.name:<6}"
+            + "".join(
+                f" {c.E_J / 1e3:>9.2f} ({c.tracking.energy_deviation_pct:+.2f})" for c in cells
+            )
+        )
+    total = [(sum(c.E_J for c in runs[n]), sum(c.E_inverse_J for c in runs[n])) for n in names]
+    lines.append(
+        f"{'Cell':<6}" + "".join(f" {f / 1e3:>9.2f} ({100 * (f - i) / i:+.2f})" for f, i in total)
+    )
+    lines += ["", "Tracking, worst over the strategies (per axis A1..A6):"]
+    for k, r in enumerate(study.robots):
+        tr = [runs[n][k].tracking for n in names]
+        err = np.max([t.max_error_rad for t in tr], axis=0)
+        dev = np.max([t.torque_deviation_pct for t in tr], axis=0)
+        sat = np.max([t.saturation_s for t in tr], axis=0)
+        lines.append(
+            f"{r.name:<6} max error [mrad] {' '.join(f'{1e3 * x:.1e}' for x in err)}; "
+            f"Meike (11) [%] {' '.join(f'{x:.3f}' for x in dev)}; "
+            f"saturation [s] {' '.join(f'{x:.2f}' for x in sat)}"
+        )
+    return lines
+
+
+def forward_dict(study: CellStudy) -> dict[str, Any]:
+    """``results.json["forward"]``: per strategy, each robot's forward energy and tracking."""
+    from energy_sim.robot.kr210 import JOINT_NAMES
+
+    out: dict[str, Any] = {}
+    for name, runs in study.forward.items():
+        E_f, E_i = sum(r.E_J for r in runs), sum(r.E_inverse_J for r in runs)
+        out[name] = {
+            "robots": {
+                r.name: {
+                    "beta": r.beta,
+                    "T_b_s": r.T_b_s,
+                    "E_kJ": r.E_J / 1e3,
+                    "E_inverse_kJ": r.E_inverse_J / 1e3,
+                    "energy_deviation_pct": r.tracking.energy_deviation_pct,
+                    "tracking": r.tracking.as_dict(JOINT_NAMES),
+                }
+                for r in runs
+            },
+            "cell": {
+                "E_kJ": E_f / 1e3,
+                "E_inverse_kJ": E_i / 1e3,
+                "energy_deviation_pct": 100 * (E_f - E_i) / E_i,
+            },
+        }
+    return out
 
 
 def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
@@ -93,7 +162,7 @@ def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
                 for T, (b, e) in r.signature.items()
             },
         }
-    return {
+    out = {
         "scenario": scenario_name,
         "kind": "welding_cell",
         "t_gc_s": study.t_gc_s,
@@ -106,6 +175,10 @@ def results_dict(study: CellStudy, scenario_name: str) -> dict[str, Any]:
             "change_pct": {s: study.cell_change_pct(s) for s in SAVING_STRATEGIES},
         },
     }
+    if study.forward:  # dynamics: forward (inverse-mode files keep their keys)
+        out["dynamics"] = "forward"
+        out["forward"] = forward_dict(study)
+    return out
 
 
 def write_tables_csv(study: CellStudy, out_dir: Path) -> None:

@@ -13,6 +13,7 @@ from energy_sim.io.traces import write_trace_csv
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.kr210 import JOINT_NAMES
 from energy_sim.robot.run import RobotRun
+from energy_sim.robot.tracking import TrackingReport
 
 #: energy ledger rows: (label, EnergyLedger attribute)
 LEDGER_ROWS = (
@@ -56,13 +57,38 @@ def format_report(run: RobotRun, peak_Nm: np.ndarray) -> str:
     for label, attr in LEDGER_ROWS:
         lines.append(f"  {label:<24} {getattr(L, attr) / 1e3:9.3f}")
     lines.append(f"  {'(ledger residual)':<24} {L.residual_J / 1e3:9.2e}")
+    if run.tracking is not None:
+        lines += ["", *format_tracking(run.tracking)]
     return "\n".join(lines)
+
+
+def format_tracking(tr: TrackingReport, indent: str = "") -> list[str]:
+    """The forward run's tracking report: errors, saturation, Meike (11), energies."""
+    coupling = {
+        "coupled": "drive chain coupled every step",
+        "recorded": "steps recorded, then the whole-trace drive",
+    }.get(tr.loop, tr.loop)
+
+    def row(label: str, values: np.ndarray, fmt: str) -> str:
+        cells = "  ".join(f"{j} {format(v, fmt)}" for j, v in zip(JOINT_NAMES, values, strict=True))
+        return f"{indent}  {label:<34} {cells}"
+
+    return [
+        f"{indent}Forward simulation (MuJoCo step {1e3 * tr.timestep_s:.3f} ms, servo "
+        f"{tr.bandwidth_hz:g} Hz, damping ratio {tr.damping_ratio:g}, {coupling}):",
+        row("max tracking error [mrad]", 1e3 * tr.max_error_rad, ".2e"),
+        row("RMS tracking error [mrad]", 1e3 * tr.rms_error_rad, ".2e"),
+        row("torque saturation [s]", tr.saturation_s, ".3f"),
+        row("torque deviation, Meike (11) [%]", tr.torque_deviation_pct, ".3f"),
+        f"{indent}  energy: forward {tr.E_forward_J / 1e3:.3f} kJ, inverse dynamics "
+        f"{tr.E_inverse_J / 1e3:.3f} kJ ({tr.energy_deviation_pct:+.3f} %)",
+    ]
 
 
 def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict[str, Any]:
     """The content of ``results.json``."""
     tm, st, L = run.timings, run.signal_timings, run.ledger
-    return {
+    out = {
         "scenario": scenario_name,
         "kind": "robot_program",
         "timings_s": {
@@ -87,6 +113,10 @@ def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict
         "motor_peak_torque_limit_Nm": dict(zip(JOINT_NAMES, peak_Nm.tolist(), strict=True)),
         "files": {"trace": "trace.csv", "states": "states.csv", "segments": "segments.csv"},
     }
+    if run.tracking is not None:  # dynamics: forward (inverse-mode files keep their keys)
+        out["dynamics"] = run.dynamics
+        out["tracking"] = run.tracking.as_dict(JOINT_NAMES)
+    return out
 
 
 def write_outputs(run: RobotRun, out_dir: Path) -> None:

@@ -29,7 +29,14 @@ from typing import TYPE_CHECKING, NamedTuple
 import mujoco
 import numpy as np
 
-from energy_sim.checks import SCHEMA_CONFIG, check_non_negative, check_positive, check_vector
+from energy_sim.checks import (
+    SCHEMA_CONFIG,
+    check_inertia,
+    check_non_negative,
+    check_positive,
+    check_vector,
+    inertia_matrix,
+)
 from energy_sim.dynamics.friction import FrictionParams
 from energy_sim.exceptions import ModelError, ParameterError
 from energy_sim.motion.trajectory import AxisLimits
@@ -166,29 +173,13 @@ class PayloadParams:
     def __post_init__(self) -> None:
         check_positive("mass_kg", self.mass_kg, "kg")
         object.__setattr__(self, "com_m", check_vector("com_m", self.com_m, 3, "m"))
-        n = len(self.inertia_kg_m2) if isinstance(self.inertia_kg_m2, tuple | list) else 0
-        if n not in (3, 6):
-            raise ParameterError(
-                f"inertia_kg_m2 = {self.inertia_kg_m2!r}: must be 3 (diagonal) or 6 (full) "
-                "numbers [kg m^2]"
-            )
-        inertia = check_vector("inertia_kg_m2", self.inertia_kg_m2, n, "kg m^2")
-        object.__setattr__(self, "inertia_kg_m2", inertia)
-        principal = np.linalg.eigvalsh(self.inertia_matrix())
-        a, b, c = np.sort(principal)
-        if a <= 0 or a + b < c * (1.0 - 1e-9):
-            raise ParameterError(
-                f"inertia_kg_m2 = {inertia!r}: principal moments {tuple(np.round(principal, 6))} "
-                "must be > 0 and satisfy the triangle inequality (A + B >= C)"
-            )
+        object.__setattr__(
+            self, "inertia_kg_m2", check_inertia("inertia_kg_m2", self.inertia_kg_m2)
+        )
 
     def inertia_matrix(self) -> np.ndarray:
         """3×3 inertia about the CoM in flange axes [kg m²]."""
-        i = self.inertia_kg_m2
-        if len(i) == 3:
-            return np.diag(i)
-        ixx, iyy, izz, ixy, ixz, iyz = i
-        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        return inertia_matrix(self.inertia_kg_m2)
 
     @classmethod
     def uniform_box(

@@ -1,13 +1,19 @@
-"""The compiled KR 210-class robot with its payload, balancer and split inverse dynamics."""
+"""The compiled KR 210-class robot with its payload, balancer and split inverse dynamics.
+
+A program whose load changes (``payload`` steps: pick, place) is split piece by
+piece, each piece with the model carrying its load (:meth:`RobotModel.split`).
+"""
 
 from __future__ import annotations
+
+import copy
 
 import mujoco
 import numpy as np
 
-from energy_sim.dynamics.inverse import InverseDynamics
+from energy_sim.dynamics.inverse import InverseDynamics, SplitTorques
 from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, plan
-from energy_sim.robot.kr210 import axis_indices, build_kr210_model
+from energy_sim.robot.kr210 import PayloadParams, apply_payload, axis_indices, build_kr210_model
 from energy_sim.robot.params import RobotParams
 
 
@@ -25,6 +31,54 @@ class RobotModel:
         self.gear = self.model.actuator_gear[idx.actuator, 0].copy()
         self.ranges = self.model.jnt_range[[self.model.dof_jntid[d] for d in idx.dof]].copy()
         self.dynamics = InverseDynamics(self.model)
+        self._dynamics = {self.params.payload: self.dynamics}
+
+    def payload(self, plan_: ProgramPlan, index: int) -> PayloadParams:
+        """The load of payload index ``index`` of ``plan_`` (0: the robot's own payload)."""
+        if index == 0:
+            return self.params.payload
+        step = plan_.payloads[index - 1]
+        return PayloadParams(step.mass_kg, step.com_m, step.inertia_kg_m2)
+
+    def dynamics_with(self, payload: PayloadParams) -> InverseDynamics:
+        """Split inverse dynamics of this robot carrying ``payload`` (cached per load)."""
+        if payload not in self._dynamics:
+            model = copy.deepcopy(self.model)
+            apply_payload(model, payload)
+            self._dynamics[payload] = InverseDynamics(model)
+        return self._dynamics[payload]
+
+    def split(self, plan_: ProgramPlan, motion: Motion) -> SplitTorques:
+        """τ_I, τ_g (N, 6) along ``motion`` of ``plan_``, each sample with the load it carries."""
+        piece = plan_.payload_index(motion.segment)
+        return self.split_pieces(plan_, piece, motion.q, motion.qd, motion.qdd)
+
+    def split_pieces(
+        self, plan_: ProgramPlan, piece: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> SplitTorques:
+        """τ_I, τ_g (N, 6) at (q, q̇, q̈) (N, 6); sample j carries payload ``piece[j]``."""
+        piece = np.asarray(piece)
+        if not plan_.payloads or np.all(piece == 0):
+            return self.dynamics.split(q, qd, qdd)
+        tau_I, tau_g = np.empty_like(q), np.empty_like(q)
+        for k in np.unique(piece):
+            rows = piece == k
+            part = self.dynamics_with(self.payload(plan_, int(k))).split(
+                q[rows], qd[rows], qdd[rows]
+            )
+            tau_I[rows], tau_g[rows] = part
+        return SplitTorques(tau_I, tau_g)
+
+    def gravity_pieces(self, plan_: ProgramPlan, piece: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """τ_g (N, 6) [N·m] at poses ``q`` (N, 6); sample j carries payload ``piece[j]``."""
+        piece = np.asarray(piece)
+        if not plan_.payloads or np.all(piece == 0):
+            return self.dynamics.gravity(q)
+        tau_g = np.empty_like(q)
+        for k in np.unique(piece):
+            rows = piece == k
+            tau_g[rows] = self.dynamics_with(self.payload(plan_, int(k))).gravity(q[rows])
+        return tau_g
 
     def plan(self, program: ProgramSpec, home_override: float | None = None) -> ProgramPlan:
         """The program's moves planned within this robot's limits and joint ranges."""

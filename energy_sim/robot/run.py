@@ -17,6 +17,7 @@ the loads at its start (the drive chain's rectangle rule); the last sample
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -27,6 +28,10 @@ from energy_sim.dynamics.loads import JointLoads, MotorLoads, joint_loads, motor
 from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, ProgramTimings
 from energy_sim.motion.signals import timings_from_signals
 from energy_sim.robot.model import RobotModel
+
+if TYPE_CHECKING:
+    from energy_sim.robot.forward import ForwardSettings
+    from energy_sim.robot.tracking import TrackingReport
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,10 @@ class RobotRun:
     ledger: EnergyLedger
     timings: ProgramTimings  #: from the segment table
     signal_timings: ProgramTimings  #: from the APPL_RUN / IN_HOME / STOPPED signals
+    #: "inverse": loads from the reference by inverse dynamics; "forward": from the
+    #: simulated robot under servo control (:mod:`energy_sim.robot.forward`)
+    dynamics: Literal["inverse", "forward"] = "inverse"
+    tracking: TrackingReport | None = None  #: the forward run's tracking report
 
 
 def run_program(
@@ -58,7 +67,7 @@ def run_program(
     """Plan, sample, load, drive: one run of ``program`` on ``robot``."""
     p = robot.plan(program, home_override)
     motion = p.sample(dt_s, hold_until_s)
-    split = robot.dynamics.split(motion.q, motion.qd, motion.qdd)
+    split = robot.split(p, motion)  # piece by piece if the load changes
     loads = joint_loads(split, motion.qd, robot.params.friction)
     motor = motor_loads(loads, motion.qd, robot.gear)
     steps = np.diff(motion.t)
@@ -90,9 +99,19 @@ class RobotSetup:
 
     robot: RobotModel
     program: ProgramSpec
-    dt_s: float = 1e-3  #: sample step [s] (the move home at override β: dt/β)
+    dt_s: float = (
+        1e-3  #: sample step [s] (the move home at override β: dt/β); forward: physics step
+    )
     hold_until_s: float | None = None  #: wait at home until this time [s]
+    #: None: inverse dynamics of the reference (the default); else a forward run
+    forward: ForwardSettings | None = None
 
     def run(self, home_override: float | None = None) -> RobotRun:
-        """:func:`run_program` with this setup's program and steps."""
+        """:func:`run_program` (or its forward counterpart) with this setup's program and steps."""
+        if self.forward is not None:
+            from energy_sim.robot.forward import run_program_forward
+
+            return run_program_forward(
+                self.robot, self.program, self.dt_s, self.hold_until_s, home_override, self.forward
+            )
         return run_program(self.robot, self.program, self.dt_s, self.hold_until_s, home_override)

@@ -69,7 +69,7 @@ def build_robot(scenario: Scenario) -> RobotSetup:
     program = spec.program.spec
     with _at(scenario, "program"):
         robot.plan(program)  # poses in range, every move plannable
-    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s)
+    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s, spec.forward_settings())
 
 
 def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None) -> CellSetup:
@@ -93,7 +93,10 @@ def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None
         cell = Cell(robots, spec.transfer_time_s)
     if spec.clearance_m is not None:
         check_cell_clearance(scenario, spec.clearance_m)
-    return CellSetup(cell, spec.study_settings())
+    forward = spec.forward_settings()
+    if forward is None:
+        return CellSetup(cell, spec.study_settings())
+    return CellSetup(cell, spec.study_settings(), forward, spec.placements(), spec.dt_s)
 
 
 def check_cell_clearance(scenario: Scenario, clearance_m: float) -> None:

@@ -7,12 +7,53 @@ from typing import Annotated, Literal
 
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
-from energy_sim.motion.program import HomeStep, ProgramSpec, PtpStep, StandstillStep
+from energy_sim.dynamics.servo import DEFAULT_SERVO, MAX_TIMESTEP_S, ServoParams
+from energy_sim.motion.program import HomeStep, PayloadStep, ProgramSpec, PtpStep, StandstillStep
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
 
 #: A program step; ``type:`` selects the kind (tagged union).
-Step = Annotated[PtpStep | StandstillStep | HomeStep, Field(discriminator="type")]
+Step = Annotated[PtpStep | StandstillStep | PayloadStep | HomeStep, Field(discriminator="type")]
+
+
+class ForwardKeys(StrictModel):
+    """The keys that select and set up the forward mode (robot programs and cells).
+
+    ``dynamics``: "inverse" (default) computes the loads from the reference by
+    inverse dynamics; "forward" simulates the arm under servo control at the
+    physics step ``dt_s`` (``servo``: position loop; ``forward_loop``: "coupled"
+    drive chain in the step loop or "recorded" rollout then the whole-trace drive).
+    """
+
+    dynamics: Literal["inverse", "forward"] = "inverse"
+    servo: ServoParams = DEFAULT_SERVO
+    forward_loop: Literal["coupled", "recorded"] = "coupled"
+
+    @model_validator(mode="after")
+    def _forward_keys(self):
+        if self.dynamics == "inverse":
+            for key in ("servo", "forward_loop"):
+                if key in self.model_fields_set:
+                    raise ValueError(
+                        f"{key}: only used with dynamics: forward; set dynamics: forward or "
+                        "remove the key"
+                    )
+        else:
+            dt_s = getattr(self, "dt_s", MAX_TIMESTEP_S)  # the scenario's sample step
+            if not dt_s <= MAX_TIMESTEP_S:
+                raise ValueError(
+                    f"dt_s = {dt_s!r} s: the forward mode integrates at dt_s, which must be "
+                    f"<= {MAX_TIMESTEP_S:g} s"
+                )
+        return self
+
+    def forward_settings(self):
+        """:class:`~energy_sim.robot.forward.ForwardSettings`, or None in the inverse mode."""
+        if self.dynamics == "inverse":
+            return None
+        from energy_sim.robot.forward import ForwardSettings
+
+        return ForwardSettings(servo=self.servo, loop=self.forward_loop)
 
 
 class ProgramSchema(StrictModel):
@@ -34,7 +75,7 @@ class ProgramSchema(StrictModel):
         return self._spec
 
 
-class RobotProgramScenario(StrictModel):
+class RobotProgramScenario(ForwardKeys):
     """Sample the program, split its loads in MuJoCo, run the drive chain, write traces."""
 
     kind: Literal["robot_program"]

@@ -10,7 +10,7 @@ from pydantic import Field, field_validator, model_validator
 from energy_sim.cell.study import StudySettings
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
-from energy_sim.scenario.robot_program import ProgramSchema
+from energy_sim.scenario.robot_program import ForwardKeys, ProgramSchema
 
 
 class CellRobotSpec(StrictModel):
@@ -52,7 +52,7 @@ class BrakeWearSpec(StrictModel):
     lifetime_years: float = Field(default=14.0, gt=0)
 
 
-class WeldingCellScenario(StrictModel):
+class WeldingCellScenario(ForwardKeys):
     """Robots without shared workspace; R1..Rm in order, the leader sets t_gc (43)."""
 
     kind: Literal["welding_cell"]

@@ -1,0 +1,349 @@
+"""Forward simulation: MuJoCo steps the robots under servo control, a hook gets every step.
+
+The model carries R robots of n axes each (one robot, or the composed cell),
+their ``motor`` actuators turned into servos by :mod:`.servo`, and one
+``actuatorfrc`` sensor per axis. The control of every step is computed before
+the run (feed-forward + PD references, :func:`.servo.servo_ctrl`), so each
+physics step is one ``mj_step`` in C. Two faces over the same steps:
+
+* :class:`ForwardLoop` — the **coupled loop**: after each step it hands every
+  robot's motor torque and speed to a :class:`StepHook` (the drive chain of
+  all robots at once, :meth:`energy_sim.drive.chain.DriveBank.on_step`), which
+  returns the grid power. It runs in chunks (:meth:`ForwardLoop.advance`), so the
+  same loop runs alone or inside a Gymnasium environment's ``step``.
+* :func:`rollout_record` — the **fast path** when nothing feeds back into the
+  mechanics: ``mujoco.rollout`` records the same steps (bit for bit), and the
+  whole-trace drive runs after it.
+
+Sampling (semi-implicit Euler): step k takes the state (q_k, v_k) at t_k = k·h,
+applies the actuator torque τ_k over [t_k, t_k + h) and ends at q_{k+1} =
+q_k + h·v_{k+1}. The step velocities are staggered half a step; the joint speed
+*at* t_k is their mean (v_k + v_{k+1})/2, which the hook and the record use
+(docs/forward.md): pairing τ_k with v_k or v_{k+1} instead biases the mechanical
+energy by ∓h/2·∫τ·q̈ dt.
+
+Events (e.g. a payload change) are callables that edit the model in place
+before a given step; both faces apply them at the same step.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Mapping, Sequence
+from typing import NamedTuple, Protocol
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from energy_sim.exceptions import ModelError, ParameterError
+
+_FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+#: An edit of the model before a step, e.g. a new payload (then ``mj_setConst``).
+ModelEvent = Callable[[mujoco.MjModel], None]
+
+
+class StepHook(Protocol):
+    """Receives every physics step of all robots at once and returns their grid power."""
+
+    def on_step(
+        self, t_s: float, tau_m_Nm: np.ndarray, omega_m_rad_s: np.ndarray, gamma_br: np.ndarray
+    ) -> np.ndarray:
+        """One step [t_s, t_s + h): motor torques applied over it (R, n) [N·m], motor speeds
+        at t_s (R, n) [rad/s], brake states (R,) 0/1; returns P_ac (R,) [W].
+
+        The arrays are the loop's buffers, valid during the call only (copy to keep).
+        """
+        ...
+
+
+class ServoAxes(NamedTuple):
+    """Where the axes of R robots sit in the model, shapes (R, n)."""
+
+    qpos: np.ndarray  #: qpos addresses
+    dof: np.ndarray  #: dof (qvel) addresses
+    actuator: np.ndarray  #: actuator ids
+    sensor: np.ndarray  #: sensordata addresses of the actuatorfrc sensors
+    gear: np.ndarray  #: G of each actuator, Meike (5)
+
+
+def servo_axes(model: mujoco.MjModel, joints: Sequence[Sequence[str]]) -> ServoAxes:
+    """:class:`ServoAxes` of robots whose joint names are ``joints`` (R lists of n).
+
+    Each joint needs an actuator of the same name and a sensor ``<name>_tau_m``
+    of type ``actuatorfrc`` on it (:func:`add_torque_sensors`).
+    """
+    rows = []
+    for names in joints:
+        row = []
+        for name in names:
+            jid = _id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            aid = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+            sid = _id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{name}_tau_m")
+            if model.sensor_type[sid] != mujoco.mjtSensor.mjSENS_ACTUATORFRC:
+                raise ModelError(f"sensor {name}_tau_m: must be of type actuatorfrc")
+            row.append(
+                (
+                    model.jnt_qposadr[jid],
+                    model.jnt_dofadr[jid],
+                    aid,
+                    model.sensor_adr[sid],
+                    model.actuator_gear[aid, 0],
+                )
+            )
+        rows.append(row)
+    a = np.array(rows, dtype=float)
+    i = a[..., :4].astype(int)
+    return ServoAxes(i[..., 0], i[..., 1], i[..., 2], i[..., 3], a[..., 4])
+
+
+def add_torque_sensors(spec: mujoco.MjSpec, actuators: Sequence[str]) -> None:
+    """Add one ``actuatorfrc`` sensor ``<actuator>_tau_m`` per actuator name to ``spec``."""
+    for name in actuators:
+        spec.add_sensor(
+            name=f"{name}_tau_m",
+            type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+            objtype=mujoco.mjtObj.mjOBJ_ACTUATOR,
+            objname=name,
+        )
+
+
+class ForwardRecord(NamedTuple):
+    """A forward run at the N + 1 instants t_k = k·h (the N steps and the end state).
+
+    Per robot and axis (N + 1, R, n): q [rad], qd [rad/s] the joint speed at t_k
+    (mean of the staggered step velocities), qdd [rad/s²] the step acceleration
+    (v_{k+1} − v_k)/h (0 at the end), tau_m [N·m] the motor torque applied over
+    step k (the last row: at the end state), omega_m = G·qd [rad/s].
+    ``P_ac`` (N, R) [W]: what the hook returned per step (None without hook).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau_m: np.ndarray
+    omega_m: np.ndarray
+    P_ac: np.ndarray | None
+
+
+class _Run:
+    """Shared set-up of both faces: shapes, the start state, the event table."""
+
+    def __init__(self, model, axes, ctrl, q0, events) -> None:
+        self.model, self.axes = model, axes
+        self.R, self.n = axes.actuator.shape
+        ctrl = np.ascontiguousarray(ctrl, dtype=float)
+        if ctrl.ndim != 2 or ctrl.shape[1] != model.nu or ctrl.shape[0] < 2:
+            raise ParameterError(
+                f"ctrl: expected shape (N + 1 >= 2, {model.nu}) (one row per step and the end "
+                f"state), got {ctrl.shape}"
+            )
+        self.ctrl = ctrl
+        self.N = ctrl.shape[0] - 1
+        self.h = float(model.opt.timestep)
+        self.q0 = np.asarray(q0, dtype=float).reshape(self.R, self.n)
+        self.events = {int(k): tuple(v) for k, v in (events or {}).items()}
+        bad = [k for k in self.events if not 0 <= k < self.N]
+        if bad:
+            raise ParameterError(f"events at steps {sorted(bad)}: must be in [0, {self.N})")
+        self.q_idx, self.v_idx = axes.qpos.ravel(), axes.dof.ravel()
+        self.a_idx, self.s_idx = axes.actuator.ravel(), axes.sensor.ravel()
+        # contiguous addresses (the usual case) are read as slices, cheaper than take()
+        self.q_sel, self.v_sel, self.a_sel = (
+            _selector(i) for i in (self.q_idx, self.v_idx, self.a_idx)
+        )
+        self.halfG = 0.5 * axes.gear.ravel()
+        shape = (self.N + 1, self.R * self.n)
+        self.Q, self.V, self.TAU = np.empty(shape), np.empty(shape), np.empty(shape)
+
+    def start(self, data: mujoco.MjData) -> None:
+        """Step 0's events, the data reset to the start pose at rest."""
+        for event in self.events.get(0, ()):
+            event(self.model)
+        mujoco.mj_resetData(self.model, data)
+        data.qpos[self.q_idx] = self.q0.ravel()
+        self.Q[0] = self.q0.ravel()
+        self.V[0] = 0.0
+
+    def finish(self, data: mujoco.MjData, P_ac) -> ForwardRecord:
+        """The end state's motor torque (ctrl row N), then the record."""
+        data.ctrl[:] = self.ctrl[self.N]
+        mujoco.mj_forward(self.model, data)
+        self.TAU[self.N] = data.actuator_force[self.a_idx]
+        R, n, N = self.R, self.n, self.N
+        Q, V, TAU = (x.reshape(N + 1, R, n) for x in (self.Q, self.V, self.TAU))
+        qd = np.empty_like(V)
+        qd[:N] = 0.5 * (V[:N] + V[1:])
+        qd[N] = V[N]
+        qdd = np.zeros_like(V)
+        qdd[:N] = (V[1:] - V[:N]) / self.h
+        t = self.h * np.arange(N + 1)
+        return ForwardRecord(t, Q, qd, qdd, TAU, qd * self.axes.gear, P_ac)
+
+
+class ForwardLoop:
+    """The coupled step loop: ``mj_step``, then the hook, for N steps.
+
+    Args:
+        model: servo-configured model (its time step h); events edit it in place.
+        axes: where the robots' axes are (:func:`servo_axes`).
+        ctrl: (N + 1, nu) actuator controls, one row per step and one for the end state.
+        q0: (R, n) start pose [rad]; the robots start at rest.
+        hook: receives every step (None: mechanics only).
+        gamma_br: (N, R) brake states passed to the hook (default: all open).
+        events: {step k: [edit, ...]} applied before step k.
+
+    :meth:`advance` runs a chunk of steps (an environment's ``step``), :meth:`run`
+    the rest; :meth:`record` returns the :class:`ForwardRecord` once done.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        axes: ServoAxes,
+        ctrl: np.ndarray,
+        q0: np.ndarray,
+        *,
+        hook: StepHook | None = None,
+        gamma_br: np.ndarray | None = None,
+        events: Mapping[int, Sequence[ModelEvent]] | None = None,
+    ) -> None:
+        self._run = r = _Run(model, axes, ctrl, q0, events)
+        self.hook = hook
+        if gamma_br is None:
+            gamma_br = np.ones((r.N, r.R), dtype=np.int8)
+        g = np.asarray(gamma_br)
+        if g.shape != (r.N, r.R) or not np.isin(g, (0, 1)).all():
+            raise ParameterError(f"gamma_br: expected shape ({r.N}, {r.R}) of 0/1, got {g.shape}")
+        self.gamma_br = np.ascontiguousarray(g, dtype=bool)  # the hook's brake states
+        self.data = mujoco.MjData(model)
+        self.P_ac = np.zeros((r.N, r.R)) if hook is not None else None
+        self.reset()
+
+    @property
+    def n_steps(self) -> int:
+        return self._run.N
+
+    @property
+    def timestep_s(self) -> float:
+        return self._run.h
+
+    @property
+    def step_index(self) -> int:
+        """Steps done so far (the next step's index)."""
+        return self._k
+
+    @property
+    def done(self) -> bool:
+        return self._k >= self._run.N
+
+    def reset(self) -> None:
+        """Back to the start state (step 0's events applied again)."""
+        self._run.start(self.data)
+        self._k = 0
+
+    def advance(self, n_steps: int | None = None) -> int:
+        """Run up to ``n_steps`` more steps (None: to the end); returns the step index."""
+        r, d, m, hook = self._run, self.data, self._run.model, self.hook
+        k0 = self._k
+        k1 = r.N if n_steps is None else min(r.N, k0 + int(n_steps))
+        Q, V, TAU, ctrl, events = r.Q, r.V, r.TAU, r.ctrl, r.events
+        q_sel, v_sel, a_sel, halfG = r.q_sel, r.v_sel, r.a_sel, r.halfG
+        shape, h, gamma, P = (r.R, r.n), r.h, self.gamma_br, self.P_ac
+        force, qvel, qpos, ctrl_now = d.actuator_force, d.qvel, d.qpos, d.ctrl
+        omega = np.empty(shape)
+        w = omega.reshape(-1)
+        for k in range(k0, k1):
+            if k in events and k > 0:  # step 0's events were applied at reset
+                for event in events[k]:
+                    event(m)
+            ctrl_now[:] = ctrl[k]
+            mujoco.mj_step(m, d)
+            tau = TAU[k]
+            _read(force, a_sel, tau)  # the torque applied over step k
+            _read(qvel, v_sel, V[k + 1])
+            _read(qpos, q_sel, Q[k + 1])
+            if hook is not None:
+                np.add(V[k], V[k + 1], out=w)
+                w *= halfG  # ω_m at t_k = G·(v_k + v_{k+1})/2
+                P[k] = hook.on_step(k * h, tau.reshape(shape), omega, gamma[k])
+        self._k = k1
+        return k1
+
+    def run(self) -> ForwardRecord:
+        """Run to the end and return the record."""
+        self.advance()
+        return self.record()
+
+    def record(self) -> ForwardRecord:
+        """The :class:`ForwardRecord` of the finished run."""
+        if not self.done:
+            raise ParameterError(
+                f"record: the run is at step {self._k} of {self._run.N}; advance() to the end"
+            )
+        return self._run.finish(self.data, self.P_ac)
+
+
+def rollout_record(
+    model: mujoco.MjModel,
+    axes: ServoAxes,
+    ctrl: np.ndarray,
+    q0: np.ndarray,
+    *,
+    events: Mapping[int, Sequence[ModelEvent]] | None = None,
+) -> ForwardRecord:
+    """The same N steps as :class:`ForwardLoop` with ``mujoco.rollout`` (no hook).
+
+    The run is cut at the event steps; each piece continues from the state and
+    the solver warm start the previous one left, so the record equals the
+    loop's bit for bit.
+    """
+    r = _Run(model, axes, ctrl, q0, events)
+    data = mujoco.MjData(model)
+    r.start(data)
+    n_state = mujoco.mj_stateSize(model, _FULL)
+    off_q = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
+    off_v = off_q + model.nq
+    state = np.empty(n_state)
+    mujoco.mj_getState(model, data, state, _FULL)
+    warm = data.qacc_warmstart.copy()
+    cuts = sorted({0, *r.events, r.N})
+    for k0, k1 in itertools.pairwise(cuts):
+        if k0 > 0:
+            for event in r.events.get(k0, ()):
+                event(model)
+        states, sensors = mujoco.rollout.rollout(
+            model, data, state[None], r.ctrl[None, k0:k1], initial_warmstart=warm[None]
+        )
+        r.TAU[k0:k1] = sensors[0][:, r.s_idx]
+        r.Q[k0 + 1 : k1 + 1] = states[0][:, off_q + r.q_idx]
+        r.V[k0 + 1 : k1 + 1] = states[0][:, off_v + r.v_idx]
+        state = states[0, -1].copy()
+        warm = data.qacc_warmstart.copy()  # the solver's warm start after the piece
+    mujoco.mj_setState(model, data, state, _FULL)
+    return r.finish(data, None)
+
+
+def _selector(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for contiguous ascending addresses, else the index array."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
+def _read(src: np.ndarray, sel: slice | np.ndarray, out: np.ndarray) -> None:
+    """out[:] = src[sel] without a temporary."""
+    if isinstance(sel, slice):
+        out[:] = src[sel]
+    else:
+        src.take(sel, out=out)
+
+
+def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
+    i = mujoco.mj_name2id(model, kind, name)
+    if i < 0:
+        label = str(kind).split("_")[-1].lower()
+        raise ModelError(f"model has no {label} {name!r}")
+    return i

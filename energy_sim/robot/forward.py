@@ -1,0 +1,350 @@
+"""One robot's program run forward: MuJoCo integrates the arm under servo control.
+
+The forward counterpart of :func:`energy_sim.robot.run.run_program`, producing
+the same stage records (:class:`~energy_sim.robot.run.RobotRun`) from what the
+simulated robot actually does:
+
+1. the program is planned (Ruckig) and evaluated on the uniform grid of the
+   physics step h (:meth:`~energy_sim.motion.program.ProgramPlan.motion_at`);
+2. the feed-forward is the split inverse dynamics (Meike (4), with the load of
+   each piece) plus friction (7) of the *discrete* reference — positions q_k,
+   step velocities (q_k − q_{k−1})/h and accelerations their difference over h
+   — which is the exact inverse of MuJoCo's semi-implicit Euler step, so the
+   feedback only corrects what the model does not predict (friction at
+   reversals, saturation);
+3. the servo model (:mod:`energy_sim.dynamics.servo`) is stepped by
+   :class:`~energy_sim.dynamics.forward.ForwardLoop` with the drive chain as
+   the step hook (``loop="coupled"``) or recorded by ``mujoco.rollout`` and
+   driven afterwards (``loop="recorded"``); both give the same energies;
+4. the motion followed, the applied motor torques (Meike (5a): friction
+   included) and the trace form the stage records; :class:`TrackingReport`
+   compares them with the reference and the inverse mode.
+
+Payload changes become model edits (:func:`~energy_sim.robot.kr210.apply_payload`)
+at the first step of the piece that carries the new load.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import mujoco
+import numpy as np
+
+from energy_sim.checks import SCHEMA_CONFIG
+from energy_sim.drive.brakes import brake_schedule
+from energy_sim.drive.chain import simulate_drive
+from energy_sim.drive.ledger import energy_ledger
+from energy_sim.drive.recorder import RecordingBank
+from energy_sim.dynamics.forward import (
+    ForwardLoop,
+    ModelEvent,
+    ServoAxes,
+    add_torque_sensors,
+    rollout_record,
+    servo_axes,
+)
+from energy_sim.dynamics.loads import JointLoads, MotorLoads
+from energy_sim.dynamics.servo import (
+    DEFAULT_SERVO,
+    ServoGains,
+    ServoParams,
+    configure_servo,
+    loop_spectral_radius,
+    mass_matrix,
+    servo_ctrl,
+    servo_gains,
+)
+from energy_sim.exceptions import ModelError, ParameterError
+from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec
+from energy_sim.motion.signals import timings_from_signals
+from energy_sim.robot.kr210 import JOINT_NAMES, apply_payload, load_kr210
+from energy_sim.robot.model import RobotModel
+from energy_sim.robot.run import RobotRun, run_program
+from energy_sim.robot.tracking import tracking_report
+
+#: Poses per robot at which the discrete servo loop is checked for stability.
+STABILITY_POSES = 200
+
+
+@dataclass(frozen=True)
+class ForwardSettings:
+    """How a forward run is done: the servo loop and how the drive chain is coupled.
+
+    ``loop``: "coupled" — the drive chain receives every physics step through
+    the step hook; "recorded" — ``mujoco.rollout`` records the steps and the
+    whole-trace drive runs after them (same energies, faster; valid because the
+    drive does not act back on the mechanics).
+    """
+
+    __pydantic_config__ = SCHEMA_CONFIG
+
+    servo: ServoParams = DEFAULT_SERVO
+    loop: Literal["coupled", "recorded"] = "coupled"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.servo, ServoParams):
+            raise ParameterError(f"servo = {self.servo!r}: expected ServoParams")
+        if self.loop not in ("coupled", "recorded"):
+            raise ParameterError(f"loop = {self.loop!r}: must be 'coupled' or 'recorded'")
+
+
+class ServoModel(NamedTuple):
+    """A compiled model of R robots with servo actuators and torque sensors."""
+
+    model: mujoco.MjModel
+    axes: ServoAxes  #: (R, 6) addresses
+    gains: tuple[ServoGains, ...]  #: per robot, joint side
+    peak_Nm: np.ndarray  #: (R, 6) motor peak torque (the actuators' force range)
+
+
+def build_servo_model(
+    xml: str,
+    assets: dict,
+    robots: Sequence[tuple[str, RobotModel, np.ndarray]],
+    servo: ServoParams,
+    timestep_s: float,
+) -> ServoModel:
+    """Compile ``xml`` with torque sensors and turn each robot's motors into servos.
+
+    ``robots``: (name prefix, robot, start pose (6,) [rad]) per robot in the
+    model; each robot's gains come from the diagonal of its mass matrix at the
+    start pose (armature and the start payload included), J_eff,i = M_ii.
+    """
+    spec = mujoco.MjSpec.from_string(xml, assets=assets)
+    add_torque_sensors(spec, [p + j for p, _, _ in robots for j in JOINT_NAMES])
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise ModelError(f"servo model does not compile: {str(exc).strip()}") from None
+    axes = servo_axes(model, [[p + j for j in JOINT_NAMES] for p, _, _ in robots])
+    qpos = model.qpos0.copy()
+    for r, (_, _, q0) in enumerate(robots):
+        qpos[axes.qpos[r]] = q0
+    M = mass_matrix(model, qpos)
+    gains = []
+    for r, (_, robot, _) in enumerate(robots):
+        g = servo_gains(np.diag(M)[axes.dof[r]], servo)
+        fr = robot.params.friction
+        configure_servo(
+            model, axes.actuator[r], axes.dof[r], g, fr.K_c_Nm, fr.K_v_Nm_s_per_rad, timestep_s
+        )
+        gains.append(g)
+    peak = model.actuator_forcerange[axes.actuator, 1].copy()
+    return ServoModel(model, axes, tuple(gains), peak)
+
+
+def robot_servo_model(robot: RobotModel, q0: np.ndarray, settings: ForwardSettings, h: float):
+    """The servo model of one robot alone (prefix "")."""
+    root = load_kr210(robot.params.payload, robot.params.balancer)
+    return build_servo_model(
+        root.to_xml_string(), root.get_assets(), [("", robot, q0)], settings.servo, h
+    )
+
+
+class ProgramReference(NamedTuple):
+    """One robot's program on the grid t_k = k·h, k = 0..N (the servo's reference)."""
+
+    motion: Motion  #: the analytic reference at the N + 1 instants (signals, segments)
+    v: np.ndarray  #: (N + 1, 6) step velocities (q_k − q_{k−1})/h [rad/s]
+    tau_ff: np.ndarray  #: (N + 1, 6) feed-forward joint torque, Meike (4) + (7) [N·m]
+    tau_inverse: np.ndarray  #: (N + 1, 6) the inverse mode's motor torque on the grid [N·m]
+    piece: np.ndarray  #: (N + 1,) payload index carried at each instant
+    hold: np.ndarray  #: (N,) brakes must stay open (moving, process standstill)
+
+
+def grid(duration_s: float, dt_s: float) -> tuple[np.ndarray, float]:
+    """The uniform grid over [0, duration]: instants (N + 1,) and step h <= dt_s [s]."""
+    n = max(1, math.ceil(duration_s / dt_s - 1e-9))
+    h = duration_s / n
+    return h * np.arange(n + 1), h
+
+
+def program_reference(robot: RobotModel, plan: ProgramPlan, t: np.ndarray) -> ProgramReference:
+    """The reference of ``plan`` on the uniform grid ``t`` and its feed-forward."""
+    h = float(t[1] - t[0])
+    motion = plan.motion_at(t)
+    q = motion.q
+    v = np.zeros_like(q)
+    v[1:] = (q[1:] - q[:-1]) / h  # the robot rests before t = 0
+    a = np.zeros_like(q)
+    a[:-1] = (v[1:] - v[:-1]) / h  # the step that takes (q_k, v_k) to (q_k+1, v_k+1)
+    piece = plan.payload_index(motion.segment)
+    tau_ff = joint_torque(robot, plan, piece, q, v, a)
+    tau_inverse = joint_torque(robot, plan, piece, q, motion.qd, motion.qdd) / robot.gear  # (5a)
+    hold = robot.brake_hold_signal(plan, motion)[:-1]
+    return ProgramReference(motion, v, tau_ff, tau_inverse, piece, hold)
+
+
+def joint_torque(
+    robot: RobotModel,
+    plan: ProgramPlan,
+    piece: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+) -> np.ndarray:
+    """τ_I + τ_g + f (N, 6) [N·m] at (q, q̇, q̈), Meike (4) and (7), each with its load.
+
+    Samples at rest (q̇ = q̈ = 0: standstills, the wait at home) need only the
+    gravity torque of their pose, computed once per distinct pose and load.
+    """
+    rest = ~np.any(qd != 0.0, axis=1) & ~np.any(qdd != 0.0, axis=1)
+    tau = np.empty_like(q)
+    moving = ~rest
+    if moving.any():
+        split = robot.split_pieces(plan, piece[moving], q[moving], qd[moving], qdd[moving])
+        tau[moving] = split.tau_I + split.tau_g + robot.params.friction.torque(qd[moving])
+    if rest.any():
+        keys = np.column_stack([q[rest], piece[rest]])
+        unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+        tau_g = robot.gravity_pieces(plan, unique[:, -1].astype(int), unique[:, :-1].copy())
+        tau[rest] = tau_g[inverse.ravel()]  # f(0) = 0: Coulomb friction is zero at rest
+    return tau
+
+
+def payload_events(
+    robot: RobotModel, plan: ProgramPlan, piece: np.ndarray, prefix: str = ""
+) -> dict[int, list[ModelEvent]]:
+    """Model edits at the steps where the carried load changes (and step 0, to reset)."""
+    changes = np.flatnonzero(piece[1:-1] != piece[:-2]) + 1  # steps 1..N-1
+    if len(changes) == 0 and piece[0] == 0:
+        return {}
+    events: dict[int, list[ModelEvent]] = {}
+    for k in (0, *changes.tolist()):
+        payload = robot.payload(plan, int(piece[k]))
+        events[k] = [lambda m, p=payload: apply_payload(m, p, prefix)]
+    return events
+
+
+def check_stability(
+    robot: RobotModel,
+    plan: ProgramPlan,
+    ref: ProgramReference,
+    gains: ServoGains,
+    h: float,
+    name: str = "",
+) -> float:
+    """Largest spectral radius of the discrete servo loop over poses of the reference.
+
+    Raises ParameterError if the loop is unstable (radius >= 1) at any of them.
+    """
+    rows = np.unique(np.linspace(0, len(ref.piece) - 1, STABILITY_POSES).astype(int))
+    worst, at = 0.0, 0.0
+    for k in np.unique(ref.piece[rows]):
+        model = robot.dynamics_with(robot.payload(plan, int(k))).model
+        data = mujoco.MjData(model)
+        sel = rows[ref.piece[rows] == k]
+        M = np.array([mass_matrix(model, ref.motion.q[j], data) for j in sel])
+        rho = loop_spectral_radius(M, gains, robot.params.friction.K_v_Nm_s_per_rad, h)
+        j = int(np.argmax(rho))
+        if rho[j] > worst:
+            worst, at = float(rho[j]), float(ref.motion.t[sel[j]])
+    if worst >= 1.0:
+        who = f"robot {name}: " if name else ""
+        raise ParameterError(
+            f"{who}servo: the discrete position loop is unstable at the physics step {h:g} s "
+            f"(spectral radius {worst:.4f} >= 1 at t = {at:.3f} s); lower dt_s or "
+            "servo.bandwidth_hz"
+        )
+    return worst
+
+
+def run_program_forward(
+    robot: RobotModel,
+    program: ProgramSpec,
+    dt_s: float = 1e-3,
+    hold_until_s: float | None = None,
+    home_override: float | None = None,
+    settings: ForwardSettings | None = None,
+) -> RobotRun:
+    """:func:`~energy_sim.robot.run.run_program` with the arm simulated forward.
+
+    The physics step is h = T/⌈T/dt_s⌉ over the run's length T (the program, or
+    up to ``hold_until_s``), so the grid ends exactly at T. The drive chain uses
+    the average currents of the inverse-mode run of the same program (Meike
+    (22)/(33): the fans follow the reference run), so that the two modes and the
+    two loops compare like with like. Returns the run with its ``tracking``.
+    """
+    settings = ForwardSettings() if settings is None else settings
+    p = robot.plan(program, home_override)
+    inverse = run_program(robot, program, dt_s, hold_until_s, home_override)
+    T = p.duration_s if hold_until_s is None else float(hold_until_s)
+    t, h = grid(T, dt_s)
+    N = len(t) - 1
+    ref = program_reference(robot, p, t)
+    q0 = ref.motion.q[0]
+    sm = robot_servo_model(robot, q0, settings, h)
+    gains = sm.gains[0]
+    check_stability(robot, p, ref, gains, h)
+    ctrl = np.zeros((N + 1, sm.model.nu))
+    ctrl[:, sm.axes.actuator[0]] = servo_ctrl(ref.tau_ff, ref.motion.q, ref.v, gains, robot.gear)
+    b = robot.params.brakes
+    brakes = brake_schedule(
+        ref.hold, h, b.T_b_s, T_min_s=b.T_min_s, dynamic_release_at_end=b.dynamic_release_at_end
+    )
+    events = payload_events(robot, p, ref.piece)
+    drive, avg = robot.params.drive, inverse.trace.avg
+    if settings.loop == "coupled":
+        bank = RecordingBank([drive], h, N, avg=[avg])
+        loop = ForwardLoop(
+            sm.model,
+            sm.axes,
+            ctrl,
+            q0[None],
+            hook=bank,
+            gamma_br=brakes.gamma_br[:, None],
+            events=events,
+        )
+        rec = loop.run()
+        trace = bank.traces()[0]
+    else:
+        rec = rollout_record(sm.model, sm.axes, ctrl, q0[None], events=events)
+        trace = simulate_drive(
+            drive, h, rec.tau_m[:N, 0], rec.omega_m[:N, 0], brakes.gamma_br, avg=avg
+        )
+    motion = ref.motion._replace(q=rec.q[:, 0], qd=rec.qd[:, 0], qdd=rec.qdd[:, 0])
+    loads = applied_loads(robot, p, ref.piece, motion, rec.tau_m[:, 0])
+    ledger = energy_ledger(trace)
+    tracking = tracking_report(
+        motion.q,
+        ref.motion.q,
+        rec.tau_m[:N, 0],
+        sm.peak_Nm[0],
+        h,
+        ref.tau_inverse[:N],
+        ref.motion.APPL_RUN[:N],
+        ledger.E_ac_J,
+        inverse.ledger.E_ac_J,
+        settings,
+    )
+    signals = timings_from_signals(motion.t, motion.APPL_RUN, motion.IN_HOME, motion.STOPPED)
+    return RobotRun(
+        plan=p,
+        motion=motion,
+        loads=loads,
+        motor=MotorLoads(rec.tau_m[:, 0], rec.omega_m[:, 0]),
+        brakes=brakes,
+        trace=trace,
+        ledger=ledger,
+        timings=p.timings(),
+        signal_timings=signals,
+        dynamics="forward",
+        tracking=tracking,
+    )
+
+
+def applied_loads(
+    robot: RobotModel, plan: ProgramPlan, piece: np.ndarray, motion: Motion, tau_m: np.ndarray
+) -> JointLoads:
+    """The joint loads of a forward run: the applied motor torque τ_m (N, 6) split up.
+
+    τ_g at the poses followed, f of Meike (7) at the speeds followed, and τ_I the
+    rest, G·τ_m − τ_g − f, so that Meike (5a) gives back the applied τ_m.
+    """
+    tau_g = robot.gravity_pieces(plan, piece, motion.q)
+    f = robot.params.friction.torque(motion.qd)
+    return JointLoads(robot.gear * tau_m - tau_g - f, tau_g, f)
