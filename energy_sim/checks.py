@@ -73,9 +73,10 @@ def check_inertia(name: str, value: Iterable[float]) -> tuple:
     principal = np.linalg.eigvalsh(inertia_matrix(inertia))
     a, b, c = np.sort(principal)
     if a <= 0 or a + b < c * (1.0 - 1e-9):
+        moments = tuple(float(x) for x in np.round(principal, 6))
         raise ParameterError(
-            f"{name} = {inertia!r}: principal moments {tuple(np.round(principal, 6))} "
-            "must be > 0 and satisfy the triangle inequality (A + B >= C)"
+            f"{name} = {inertia!r}: principal moments {moments} must be > 0 and satisfy the "
+            "triangle inequality (A + B >= C)"
         )
     return inertia
 

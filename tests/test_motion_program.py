@@ -257,3 +257,85 @@ def test_a_move_to_the_current_pose_takes_no_samples():
     assert p.segments[1].duration_s == 0.0
     s = p.sample(1e-3)
     assert np.all(np.diff(s.t) > 0) and not np.any(s.segment == 1)
+
+
+PICK_PLACE = [  # pick at p1, place at p2: the load changes at two standstills
+    {"type": "ptp", "to": "p1"},
+    {"type": "standstill", "duration_s": 0.5},
+    {"type": "payload", "mass_kg": 60.0, "com_m": [0, 0, 0.2], "inertia_kg_m2": [1.0, 1.2, 0.8]},
+    {"type": "ptp", "to": "p2"},
+    {"type": "standstill", "duration_s": 0.5},
+    {"type": "payload", "mass_kg": 20.0, "com_m": [0, 0, 0.1], "inertia_kg_m2": [0.3, 0.3, 0.2]},
+    {"type": "home"},
+]
+
+
+def test_payload_steps_take_no_time_and_index_the_segments():
+    p = plan(_spec(PICK_PLACE), LIMITS)
+    without = plan(_spec([s for s in PICK_PLACE if s["type"] != "payload"]), LIMITS)
+    assert [s.kind for s in p.segments] == [s.kind for s in without.segments]
+    assert p.duration_s == without.duration_s and p.timings() == without.timings()
+    assert [s.payload for s in p.segments] == [0, 0, 1, 1, 2]
+    assert [x.mass_kg for x in p.payloads] == [60.0, 20.0]
+    t_pick, t_place = p.segments[1].t_end, p.segments[3].t_end
+    assert p.payload_changes() == ((t_pick, 1), (t_place, 2))
+    s = p.sample(1e-3)
+    idx = p.payload_index(s.segment)
+    assert np.all(idx[s.t < t_pick] == 0) and np.all(idx[(s.t >= t_pick) & (s.t < t_place)] == 1)
+    assert np.all(idx[s.t >= t_place] == 2)  # the hold at home (segment -1) keeps the last load
+
+
+def test_motion_at_any_instant_equals_the_segment_aligned_samples():
+    p = plan(_spec(HAND), LIMITS)
+    s = p.sample(1e-3)
+    m = p.motion_at(s.t)  # the same instants, looked up instead of built per segment
+    for name in ("q", "qd", "qdd", "segment", "APPL_RUN", "IN_HOME", "STOPPED"):
+        assert_close(getattr(m, name), getattr(s, name), rtol=0, atol=1e-12, what=name)
+    grid = np.linspace(0.0, p.duration_s + 0.5, 777)  # not segment-aligned, past the end
+    u = p.motion_at(grid)
+    move = p.segments[2]
+    inside = (grid >= move.t_start) & (grid < move.t_end)
+    q, qd, _ = move.move.evaluate(grid[inside] - move.t_start)
+    assert_close(u.q[inside], q, rtol=0, atol=1e-15, what="q in the second move")
+    assert_close(u.qd[inside], qd, rtol=0, atol=1e-15, what="qd in the second move")
+    after = grid >= p.duration_s
+    assert np.all(u.segment[after] == -1) and np.all(u.IN_HOME[after] & u.STOPPED[after])
+    assert_close(u.q[after], np.broadcast_to(p.home_pose, u.q[after].shape), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize(
+    ("steps", "message"),
+    [
+        (
+            [PICK_PLACE[0], PICK_PLACE[2], {"type": "home"}],
+            "steps[1]: a payload step must directly follow a standstill",
+        ),
+        ([PICK_PLACE[2], {"type": "home"}], "steps[0]: a payload step must directly follow"),
+        (
+            [PICK_PLACE[1], {**PICK_PLACE[2], "mass_kg": 0}, {"type": "home"}],
+            "steps[1].mass_kg = 0.0 kg: must be > 0",
+        ),
+        (
+            [PICK_PLACE[1], {**PICK_PLACE[2], "inertia_kg_m2": [1, 1, 5]}, {"type": "home"}],
+            "steps[1].inertia_kg_m2 = (1.0, 1.0, 5.0): principal moments (1.0, 1.0, 5.0) must be",
+        ),
+        (
+            [PICK_PLACE[1], {**PICK_PLACE[2], "inertia_kg_m2": [1, 1]}, {"type": "home"}],
+            "steps[1].inertia_kg_m2 = (1.0, 1.0): must be 3 (diagonal) or 6 (full) numbers",
+        ),
+        (
+            [PICK_PLACE[1], {**PICK_PLACE[2], "part": "door"}, {"type": "home"}],
+            "steps[1].part: unknown key; allowed keys: mass_kg, com_m, inertia_kg_m2, type",
+        ),
+    ],
+)
+def test_bad_payload_steps(steps, message):
+    """Both the YAML schema and ProgramSpec.from_dict name the step and key."""
+    from energy_sim.scenario.robot_program import ProgramSchema
+
+    with pytest.raises(ValidationError) as err:
+        ProgramSchema.model_validate({"poses_deg": POSES, "steps": steps})
+    assert message in format_validation_error(err.value, ProgramSchema)
+    with pytest.raises(ParameterError) as direct:
+        _spec(steps)
+    assert str(direct.value).startswith(message.split(" ")[0].rstrip(":"))  # the key path

@@ -8,7 +8,8 @@ one ``mj_step`` advances the whole cell, and the drive chains of all robots are
 one :class:`~energy_sim.drive.recorder.RecordingBank`, stepped through the
 forward loop's hook with every robot's torques and speeds at once (the
 streaming face an environment or a recording uses). Mechanically the robots
-are independent, so the composed run equals separate runs.
+are independent, so the composed run equals separate runs (to the
+constraint solver's tolerance, ~1e-11 rad: tested).
 
 Each robot's period is the inverse mode's (:meth:`CellRobot.energy`): the
 program planned at β, then the wait at home; the brakes open until T_b after

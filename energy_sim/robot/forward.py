@@ -230,25 +230,60 @@ def check_stability(
 ) -> float:
     """Largest spectral radius of the discrete servo loop over poses of the reference.
 
-    Raises ParameterError if the loop is unstable (radius >= 1) at any of them.
+    Raises ParameterError (naming the robot and ``servo``) if the loop is unstable
+    (radius >= 1) at any of them.
     """
     rows = np.unique(np.linspace(0, len(ref.piece) - 1, STABILITY_POSES).astype(int))
-    worst, at = 0.0, 0.0
-    for k in np.unique(ref.piece[rows]):
+    try:
+        return loop_radius(robot, plan, gains, h, ref.motion.q[rows], ref.piece[rows])
+    except ParameterError as exc:
+        who = f"robot {name}: " if name else ""
+        raise ParameterError(f"{who}servo: {exc}") from None
+
+
+def check_servo(
+    robot: RobotModel, plan: ProgramPlan, servo: ServoParams, dt_s: float
+) -> ServoGains:
+    """The servo gains of ``robot`` for ``plan``, checked stable at the program's poses.
+
+    A check before any run (scenario building): every pose the program holds or
+    reaches, with the load it carries there, at the physics step ``dt_s``.
+    Returns the gains; raises ParameterError if the loop is unstable.
+    """
+    gains = servo_gains(np.diag(mass_matrix(robot.model, plan.home_pose)), servo)
+    poses = np.array([plan.home_pose] + [seg.pose for seg in plan.segments])
+    pieces = np.array([0] + [seg.payload for seg in plan.segments])
+    loop_radius(robot, plan, gains, dt_s, poses, pieces)
+    return gains
+
+
+def loop_radius(
+    robot: RobotModel,
+    plan: ProgramPlan,
+    gains: ServoGains,
+    h: float,
+    poses: np.ndarray,
+    pieces: np.ndarray,
+) -> float:
+    """Largest spectral radius of the discrete loop at ``poses`` (K, 6) with loads ``pieces``.
+
+    Raises ParameterError if it is >= 1 (the message names the step and the pose).
+    """
+    worst, at = 0.0, poses[0]
+    for k in np.unique(pieces):
         model = robot.dynamics_with(robot.payload(plan, int(k))).model
         data = mujoco.MjData(model)
-        sel = rows[ref.piece[rows] == k]
-        M = np.array([mass_matrix(model, ref.motion.q[j], data) for j in sel])
+        sel = np.flatnonzero(pieces == k)
+        M = np.array([mass_matrix(model, poses[j], data) for j in sel])
         rho = loop_spectral_radius(M, gains, robot.params.friction.K_v_Nm_s_per_rad, h)
         j = int(np.argmax(rho))
         if rho[j] > worst:
-            worst, at = float(rho[j]), float(ref.motion.t[sel[j]])
+            worst, at = float(rho[j]), poses[sel[j]]
     if worst >= 1.0:
-        who = f"robot {name}: " if name else ""
         raise ParameterError(
-            f"{who}servo: the discrete position loop is unstable at the physics step {h:g} s "
-            f"(spectral radius {worst:.4f} >= 1 at t = {at:.3f} s); lower dt_s or "
-            "servo.bandwidth_hz"
+            f"the discrete position loop is unstable at the physics step {h:g} s (spectral "
+            f"radius {worst:.4f} >= 1 at the pose {np.degrees(at).round(1).tolist()} deg); "
+            "lower dt_s or servo.bandwidth_hz"
         )
     return worst
 

@@ -68,8 +68,14 @@ def build_robot(scenario: Scenario) -> RobotSetup:
         robot = RobotModel(spec.robot)
     program = spec.program.spec
     with _at(scenario, "program"):
-        robot.plan(program)  # poses in range, every move plannable
-    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s, spec.forward_settings())
+        plan = robot.plan(program)  # poses in range, every move plannable
+    forward = spec.forward_settings()
+    if forward is not None:
+        from energy_sim.robot.forward import check_servo
+
+        with _at(scenario, "servo"):
+            check_servo(robot, plan, forward.servo, spec.dt_s)
+    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s, forward)
 
 
 def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None) -> CellSetup:
@@ -96,6 +102,11 @@ def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None
     forward = spec.forward_settings()
     if forward is None:
         return CellSetup(cell, spec.study_settings())
+    from energy_sim.robot.forward import check_servo
+
+    for robot in cell.robots:
+        with _at(scenario, f"servo: robot {robot.name}"):
+            check_servo(robot.robot, robot.plan, forward.servo, spec.dt_s)
     return CellSetup(cell, spec.study_settings(), forward, spec.placements(), spec.dt_s)
 
 

@@ -1,0 +1,145 @@
+"""The bundled welding cell run forward on shortened programs: cross-validation and loops."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from energy_sim.cell.forward import CellForward, forward_axis_columns
+from energy_sim.cli import main
+from energy_sim.exceptions import ParameterError
+from energy_sim.scenario import build_cell, load_scenario
+
+
+def shortened(data: dict, robots=("R1", "R2", "R3", "R4")) -> dict:
+    """The bundled cell with each program cut to its first move pair and its move home."""
+    data = dict(data, robots={k: data["robots"][k] for k in robots})
+    for r in data["robots"].values():
+        steps = r["program"]["steps"]
+        r["program"]["steps"] = steps[:3] + steps[-3:]  # ..., ptp last, standstill, home
+    return data
+
+
+@pytest.fixture(scope="module")
+def short_yaml(repo_root, tmp_path_factory):
+    data = yaml.safe_load((repo_root / "scenarios" / "welding_cell.yaml").read_text())
+    path = tmp_path_factory.mktemp("cell") / "short_cell.yaml"
+    path.write_text(yaml.safe_dump(shortened(data)))
+    return path
+
+
+@pytest.fixture(scope="module")
+def setup(short_yaml):
+    return build_cell(load_scenario(short_yaml))
+
+
+@pytest.fixture(scope="module")
+def forward(setup, short_yaml):
+    return CellForward(setup.cell, placements=load_scenario(short_yaml).spec.placements())
+
+
+def scaled_betas(cell) -> list[float]:
+    """One β per robot inside β_valid, below 1 where the robot has slack."""
+    return [max(b, 0.5 * (1 + b)) for b in cell.timing.beta_min]
+
+
+@pytest.mark.parametrize("which", ["beta=1", "scaled"])
+def test_cross_validation_against_the_inverse_mode(setup, forward, which):
+    """Meike (11) <= 3 % per axis, cycle energy within 1 % (the issue's bounds): far inside."""
+    cell = setup.cell
+    R = len(cell.robots)
+    betas = [1.0] * R if which == "beta=1" else scaled_betas(cell)
+    runs = forward.run(betas, [5.0] * R, loop="recorded")
+    assert [r.beta for r in runs] == pytest.approx(betas)
+    for k, run in enumerate(runs):
+        tr = run.tracking
+        inverse = cell.robots[k].energy(betas[k], 5.0, cell.timing)
+        assert run.E_inverse_J == inverse.E_J
+        assert np.all(tr.torque_deviation_pct <= 0.1), (run.name, tr.torque_deviation_pct)
+        assert abs(run.E_J - inverse.E_J) <= 1e-3 * inverse.E_J, (run.name, run.E_J, inverse.E_J)
+        assert np.all(tr.saturation_s == 0.0) and np.all(tr.max_error_rad < 1e-5)
+        assert run.ledger.relative_residual < 1e-9
+        assert run.trace.duration_s == pytest.approx(cell.timing.t_gc_s + cell.timing.t_t_s)
+    E_f, E_i = sum(r.E_J for r in runs), sum(r.E_inverse_J for r in runs)
+    assert abs(E_f - E_i) <= 1e-3 * E_i
+
+
+def test_coupled_and_recorded_cells_agree(setup, forward):
+    R = len(setup.cell.robots)
+    betas, T_b = scaled_betas(setup.cell), [0.1, 5.0, 20.0, 0.1][:R]
+    coupled = forward.run(betas, T_b, loop="coupled")
+    recorded = forward.run(betas, T_b, loop="recorded")
+    for a, b in zip(coupled, recorded, strict=True):
+        assert a.E_J == pytest.approx(b.E_J, rel=1e-9)
+        assert np.array_equal(a.trace.P_ac, b.trace.P_ac)
+        assert a.tracking.loop == "coupled" and b.tracking.loop == "recorded"
+
+
+def test_robots_in_the_composed_cell_move_as_if_alone(setup, forward):
+    """No contact, independent trees: each robot in the cell = the same robot run alone."""
+    from energy_sim.robot.forward import run_program_forward
+
+    cell = setup.cell
+    betas = scaled_betas(cell)
+    runs = forward.run(betas, [5.0] * len(betas), loop="recorded")
+    period = cell.timing.t_gc_s + cell.timing.t_t_s
+    for k in (1, 3):
+        robot = cell.robots[k]
+        alone = run_program_forward(
+            robot.robot, robot.program, 1e-3, hold_until_s=period, home_override=betas[k]
+        )
+        np.testing.assert_allclose(runs[k].motion.q, alone.motion.q, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(runs[k].tau_m, alone.motor.tau_m, rtol=0, atol=1e-6)
+
+
+def test_a_period_in_the_forbidden_zone_is_refused(setup, forward):
+    cell = setup.cell
+    k = int(np.argmin(cell.timing.beta_min))
+    betas = [1.0] * len(cell.robots)
+    betas[k] = 0.5 * cell.timing.beta_min[k]
+    with pytest.raises(ParameterError, match=r"forbidden zone.*needs every robot's period"):
+        forward.run(betas, [5.0] * len(betas))
+
+
+def test_forward_trace_columns(setup, forward):
+    run = forward.run([1.0] * len(setup.cell.robots), [5.0] * len(setup.cell.robots))[0]
+    cols = forward_axis_columns(setup.cell, 0, run)
+    G = setup.cell.robots[0].robot.gear
+    on = run.trace.gamma_br == 1
+    recon = (cols["tau_I_Nm"] + cols["tau_g_Nm"] + cols["f_Nm"]) / G  # Meike (5a)
+    np.testing.assert_allclose(recon[on], cols["tau_m_Nm"][on], rtol=1e-9, atol=1e-9)
+
+
+def test_cli_runs_the_cell_forward(short_yaml, tmp_path, capsys):
+    data = yaml.safe_load(short_yaml.read_text())
+    data.update(dynamics="forward", forward_loop="recorded", servo={"bandwidth_hz": 8.0})
+    path = tmp_path / "fwd.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "Forward simulation (MuJoCo step 1.000 ms, servo 8 Hz" in text
+    res = json.loads((out / "results.json").read_text())
+    assert res["dynamics"] == "forward" and sorted(res["forward"]) == [f"O{i}" for i in range(1, 7)]
+    for name, strat in res["forward"].items():
+        cell = strat["cell"]
+        assert abs(cell["energy_deviation_pct"]) < 0.1, name
+        assert cell["E_inverse_kJ"] == pytest.approx(res["cell"]["E_kJ"][name], rel=1e-12)
+        for robot in strat["robots"].values():
+            assert robot["tracking"]["servo"] == {"bandwidth_hz": 8.0, "damping_ratio": 1.0}
+            assert max(robot["tracking"]["torque_deviation_pct"].values()) < 0.1
+    assert (out / "trace_R1_O6_forward.csv").is_file()
+
+
+def test_an_unstable_cell_servo_exits_2(short_yaml, tmp_path, capsys):
+    data = yaml.safe_load(short_yaml.read_text())
+    data.update(dynamics="forward", dt_s=0.005, servo={"bandwidth_hz": 100.0})
+    path = tmp_path / "unstable.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main([str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: servo: robot R1: the discrete position loop is unstable" in err, err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
