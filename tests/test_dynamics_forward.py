@@ -185,3 +185,22 @@ def test_bad_inputs_are_refused():
             ),
             [["a/A1"]],
         )
+
+
+def test_axes_in_any_order_read_the_same_steps():
+    """Non-contiguous addresses (robots listed in another order) take the same values."""
+    model, axes, gains = two_arms()
+    ctrl, q = controls(model, axes, gains)
+    swapped = axes._replace(**{f: getattr(axes, f)[::-1] for f in axes._fields})
+    a = ForwardLoop(model, axes, ctrl, q[0].reshape(2, 2), hook=Collect()).run()
+    b = ForwardLoop(model, swapped, ctrl, q[0].reshape(2, 2)[::-1], hook=Collect()).run()
+    assert np.array_equal(a.tau_m, b.tau_m[:, ::-1]) and np.array_equal(a.q, b.q[:, ::-1])
+
+
+def test_a_diverging_run_is_an_error_not_a_silent_reset():
+    """Gains far beyond the step's stability limit: MuJoCo's warning becomes a ModelError."""
+    model, axes, gains = two_arms(scale=1e5)
+    model.actuator_forcerange[:] = (-1e12, 1e12)  # nothing bounds the force: ω·h >> 2
+    ctrl, q = controls(model, axes, gains)
+    with pytest.raises(ModelError, match="MuJoCo warned during the forward run"):
+        rollout_record(model, axes, ctrl, q[0].reshape(2, 2))

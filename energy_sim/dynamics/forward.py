@@ -168,9 +168,23 @@ class _Run:
         self.V[0] = 0.0
 
     def finish(self, data: mujoco.MjData, P_ac) -> ForwardRecord:
-        """The end state's motor torque (ctrl row N), then the record."""
+        """The end state's motor torque (ctrl row N), then the record.
+
+        Raises ModelError if MuJoCo warned during the run (e.g. a diverging
+        simulation, which MuJoCo would silently reset).
+        """
         data.ctrl[:] = self.ctrl[self.N]
         mujoco.mj_forward(self.model, data)
+        warned = {
+            mujoco.mjtWarning(i).name: data.warning[i].number
+            for i in range(len(data.warning))
+            if data.warning[i].number
+        }
+        if warned:
+            raise ModelError(
+                f"MuJoCo warned during the forward run: {warned} (unstable at the step "
+                f"{self.h:g} s? lower dt_s or servo.bandwidth_hz)"
+            )
         self.TAU[self.N] = data.actuator_force[self.a_idx]
         R, n, N = self.R, self.n, self.N
         Q, V, TAU = (x.reshape(N + 1, R, n) for x in (self.Q, self.V, self.TAU))
@@ -250,9 +264,15 @@ class ForwardLoop:
         k0 = self._k
         k1 = r.N if n_steps is None else min(r.N, k0 + int(n_steps))
         Q, V, TAU, ctrl, events = r.Q, r.V, r.TAU, r.ctrl, r.events
-        q_sel, v_sel, a_sel, halfG = r.q_sel, r.v_sel, r.a_sel, r.halfG
-        shape, h, gamma, P = (r.R, r.n), r.h, self.gamma_br, self.P_ac
-        force, qvel, qpos, ctrl_now = d.actuator_force, d.qvel, d.qpos, d.ctrl
+        halfG, shape, h, gamma, P = r.halfG, (r.R, r.n), r.h, self.gamma_br, self.P_ac
+        # contiguous addresses (the usual case) are read through kept views of the data's
+        # arrays (MuJoCo never moves them), others with take()
+        sels = (r.a_sel, r.v_sel, r.q_sel)
+        direct = all(isinstance(x, slice) for x in sels)
+        force, qvel, qpos = d.actuator_force, d.qvel, d.qpos
+        if direct:
+            force, qvel, qpos = force[sels[0]], qvel[sels[1]], qpos[sels[2]]
+        ctrl_now = d.ctrl
         omega = np.empty(shape)
         w = omega.reshape(-1)
         for k in range(k0, k1):
@@ -261,10 +281,13 @@ class ForwardLoop:
                     event(m)
             ctrl_now[:] = ctrl[k]
             mujoco.mj_step(m, d)
-            tau = TAU[k]
-            _read(force, a_sel, tau)  # the torque applied over step k
-            _read(qvel, v_sel, V[k + 1])
-            _read(qpos, q_sel, Q[k + 1])
+            tau = TAU[k]  # the torque applied over step k, then the state after it
+            if direct:
+                tau[:], V[k + 1], Q[k + 1] = force, qvel, qpos
+            else:
+                force.take(r.a_idx, out=tau)
+                qvel.take(r.v_idx, out=V[k + 1])
+                qpos.take(r.q_idx, out=Q[k + 1])
             if hook is not None:
                 np.add(V[k], V[k + 1], out=w)
                 w *= halfG  # ω_m at t_k = G·(v_k + v_{k+1})/2
@@ -331,14 +354,6 @@ def _selector(idx: np.ndarray) -> slice | np.ndarray:
     if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
         return slice(int(idx[0]), int(idx[0]) + len(idx))
     return idx
-
-
-def _read(src: np.ndarray, sel: slice | np.ndarray, out: np.ndarray) -> None:
-    """out[:] = src[sel] without a temporary."""
-    if isinstance(sel, slice):
-        out[:] = src[sel]
-    else:
-        src.take(sel, out=out)
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:

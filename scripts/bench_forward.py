@@ -1,0 +1,168 @@
+"""Benchmark of the forward mode: the four-robot cell against real time (>= 20x, goal 100x).
+
+Builds the bundled welding cell, composes its four robots in one servo-driven
+MuJoCo model (:class:`energy_sim.cell.forward.CellForward`) and simulates one
+production period (t_gc + t_t, strategy O1: β = 1, T_b = 20 s) at the
+physics step ``--dt``:
+
+* the **coupled loop** — ``mj_step`` then the drive chain of all four robots
+  (:class:`~energy_sim.drive.recorder.RecordingBank` as the step hook) at every
+  physics step;
+* the **fast path** — ``mujoco.rollout`` records the steps, the whole-trace drive
+  runs after them;
+* the bare step loop (``mj_step`` alone, no hook) as the floor.
+
+It prints the simulated time over the wall time of each (the median of
+``--repeats`` runs, measured in this one run), the energies of both paths (equal
+to 1e-9) and of the inverse mode, and the verdicts against the targets.
+Setting up (planning, feed-forward, compiling the model) is timed apart.
+
+    python scripts/bench_forward.py [--dt 1e-3] [--repeats 3] [--strategy O1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from energy_sim.cell.forward import CellForward
+from energy_sim.cell.timing import STRATEGIES
+from energy_sim.drive.recorder import RecordingBank
+from energy_sim.dynamics.forward import ForwardLoop, rollout_record
+from energy_sim.dynamics.servo import servo_ctrl
+from energy_sim.scenario import build_cell, load_scenario
+
+TARGET, GOAL = 20.0, 100.0  # times faster than real time, coupled every step
+SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "welding_cell.yaml"
+
+
+def inputs(forward: CellForward, betas, T_b):
+    """The controls, start pose and brake states of one period, as CellForward.run builds them."""
+    cell, sm = forward.cell, forward.servo
+    N = len(forward.t) - 1
+    ctrl = np.zeros((N + 1, sm.model.nu))
+    gamma = np.zeros((N, len(cell.robots)), dtype=np.int8)
+    q0 = []
+    for k, robot in enumerate(cell.robots):
+        period = robot.energy(betas[k], T_b[k], cell.timing)
+        _, ref = forward.reference(k, betas[k])
+        ctrl[:, sm.axes.actuator[k]] = servo_ctrl(
+            ref.tau_ff, ref.motion.q, ref.v, sm.gains[k], robot.robot.gear
+        )
+        gamma[:, k] = forward.t[:-1] < period.t_close_s - 1e-12
+        q0.append(ref.motion.q[0])
+    return ctrl, np.array(q0), gamma
+
+
+def timed(fn, repeats: int) -> tuple[float, float, object]:
+    """Median wall time and median CPU time of this process [s], and the last result."""
+    wall, cpu, out = [], [], None
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu), out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dt", type=float, default=1e-3, help="physics step [s]")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--strategy", default="O1", choices=[s.name for s in STRATEGIES])
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    scenario = load_scenario(SCENARIO)
+    cell = build_cell(scenario).cell
+    strategy = next(s for s in STRATEGIES if s.name == args.strategy)
+    R = len(cell.robots)
+    betas = [1.0] * R  # the study's β_opt is not needed: O1-O3 run at β = 1
+    if strategy.optimise_beta:
+        betas = [0.5 * (1.0 + b) for b in cell.timing.beta_min]  # a scaled β inside β_valid
+    T_b = [strategy.T_b_s] * R
+    forward = CellForward(cell, dt_s=args.dt, placements=scenario.spec.placements())
+    ctrl, q0, gamma = inputs(forward, betas, T_b)
+    sm, N, h = forward.servo, len(forward.t) - 1, forward.h
+    setup_s = time.perf_counter() - t0
+    period = forward.period_s
+    drives = [r.params.drive for r in cell.robots]
+    avg = [r.fan_currents(cell.timing) for r in cell.robots]
+    starts = [r.energy(betas[k], T_b[k], cell.timing).start for k, r in enumerate(cell.robots)]
+    print(
+        f"cell: {R} robots, {sm.model.nv} dofs, period {period:.2f} s at h = {1e3 * h:.4f} ms "
+        f"({N} steps); set-up {setup_s:.1f} s (build, plan, feed-forward, compile)"
+    )
+
+    def bare():
+        return ForwardLoop(sm.model, sm.axes, ctrl, q0).run()
+
+    def coupled():
+        bank = RecordingBank(drives, h, N, avg=avg, bus_states=starts)
+        ForwardLoop(sm.model, sm.axes, ctrl, q0, hook=bank, gamma_br=gamma).run()
+        return bank.traces()
+
+    def fast():
+        from energy_sim.drive.chain import simulate_drive
+
+        rec = rollout_record(sm.model, sm.axes, ctrl, q0)
+        return tuple(
+            simulate_drive(
+                drives[k],
+                h,
+                rec.tau_m[:N, k],
+                rec.omega_m[:N, k],
+                gamma[:, k],
+                avg=avg[k],
+                bus_state=starts[k],
+            )
+            for k in range(R)
+        )
+
+    coupled()  # warm-up: compiled drive kernels, caches
+    t_bare = timed(bare, args.repeats)
+    t_coupled = timed(coupled, args.repeats)
+    t_fast = timed(fast, args.repeats)
+    E_c = [float(np.sum(tr.P_ac) * h) for tr in t_coupled[2]]
+    E_f = [float(np.sum(tr.P_ac) * h) for tr in t_fast[2]]
+    runs = forward.run(betas, T_b, loop="recorded")
+    print(
+        f"{'':<34} {'wall [s]':>9} {'x real time':>12} {'us/step':>8}   "
+        f"{'CPU [s]':>8} {'x real time':>12}"
+    )
+    for label, (wall, cpu, _) in (
+        ("mj_step loop alone (floor)", t_bare),
+        ("coupled: drive hook every step", t_coupled),
+        ("fast path: rollout + whole drive", t_fast),
+    ):
+        print(
+            f"{label:<34} {wall:>9.3f} {period / wall:>12.1f} {1e6 * wall / N:>8.1f}   "
+            f"{cpu:>8.3f} {period / cpu:>12.1f}"
+        )
+    print(
+        "(CPU: this process's CPU time; on a shared machine the wall clock also counts the "
+        "other processes)"
+    )
+    worst = max(abs(a - b) / b for a, b in zip(E_c, E_f, strict=True))
+    print(f"energies [kJ], coupled: {' '.join(f'{e / 1e3:.3f}' for e in E_c)}")
+    print(f"coupled vs fast path: max relative difference {worst:.1e} (must be <= 1e-9)")
+    dev = [r.tracking.energy_deviation_pct for r in runs]
+    print(f"forward vs inverse mode per robot [%]: {' '.join(f'{d:+.4f}' for d in dev)}")
+    ratio, ratio_cpu = period / t_coupled[0], period / t_coupled[1]
+    verdict = "meets" if ratio >= TARGET else "MISSES"
+    goal = "reaches" if ratio >= GOAL else "does not reach"
+    print(
+        f"verdict: the coupled loop runs {ratio:.1f}x real time ({ratio_cpu:.1f}x by CPU time): "
+        f"{verdict} the target {TARGET:g}x, {goal} the goal {GOAL:g}x; fast path "
+        f"{period / t_fast[0]:.1f}x ({period / t_fast[1]:.1f}x by CPU time); MuJoCo alone "
+        f"{period / t_bare[0]:.1f}x"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
