@@ -92,6 +92,7 @@ def test_docs_cover_the_design(repo_root):
         "derivations.md",
         "calibration.md",
         "kr210_parameters.md",
+        "forward.md",
     ):
         assert (repo_root / "docs" / name).is_file(), name
     readme = (repo_root / "README.md").read_text(encoding="utf-8")

@@ -3,7 +3,8 @@
 Motor torque and speed per axis → PMSM losses → inverters → shared DC bus
 (capacitor, brake chopper) → diode rectifier, plus brakes and cabinet → grid
 power P_ac, as a whole-trace call (:func:`simulate_drive`) or a streaming
-``step()`` (:class:`DriveChain`).
+``step()`` (:class:`DriveChain`, :class:`DriveBank` for several robots, the
+forward simulation's step hook; :class:`RecordingBank` keeps every step).
 """
 
 from energy_sim.drive.brakes import (
@@ -42,6 +43,7 @@ from energy_sim.drive.motor import (
     motor_power,
 )
 from energy_sim.drive.params import DriveParams
+from energy_sim.drive.recorder import RecordingBank
 
 __all__ = (
     "KR210_INVERTERS",
@@ -65,6 +67,7 @@ __all__ = (
     "MotorParams",
     "MotorPower",
     "PowerTrace",
+    "RecordingBank",
     "RectifierParams",
     "brake_schedule",
     "effective_brake_delay",

@@ -9,6 +9,7 @@ standstills from APPL_RUN / IN_HOME / STOPPED, Meike Fig. 6).
 from energy_sim.motion.program import (
     HomeStep,
     Motion,
+    PayloadStep,
     ProgramPlan,
     ProgramSpec,
     ProgramTimings,
@@ -24,6 +25,7 @@ __all__ = (
     "AxisLimits",
     "HomeStep",
     "Motion",
+    "PayloadStep",
     "ProgramPlan",
     "ProgramSpec",
     "ProgramTimings",
