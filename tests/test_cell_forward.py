@@ -143,3 +143,32 @@ def test_an_unstable_cell_servo_exits_2(short_yaml, tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"{path}: servo: robot R1: the discrete position loop is unstable" in err, err
     assert len(err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_payload_changes_in_a_cell_program(repo_root, setup):
+    """A pick at R2's first standstill and a lighter load set before its move home:
+    the β identity (fast period) still equals re-planning and re-splitting, and the
+    composed forward run (model edits per robot prefix) agrees with the inverse mode."""
+    from energy_sim.cell import Cell, CellRobot
+    from energy_sim.motion.program import ProgramSpec
+
+    spec = load_scenario(repo_root / "scenarios" / "welding_cell.yaml").spec
+    r2 = spec.robots["R2"]
+    prog = r2.program.model_dump()
+    steps = list(prog["steps"][:3]) + list(prog["steps"][-3:])
+    part = {"type": "payload", "mass_kg": 60.0, "com_m": [0, 0, 0.3], "inertia_kg_m2": [2, 2, 1]}
+    light = {"type": "payload", "mass_kg": 30.0, "com_m": [0, 0, 0.2], "inertia_kg_m2": [1, 1, 1]}
+    prog["steps"] = [*steps[:2], part, *steps[2:5], light, steps[5]]
+    robot = CellRobot("R2", r2.robot, ProgramSpec.from_dict(prog), spec.dt_s, spec.standstill_dt_s)
+    assert [s.payload for s in robot.plan.segments] == [0, 0, 1, 1, 1, 2]  # home: light
+    cell = Cell([setup.cell.robots[0], robot], spec.transfer_time_s)
+    tm = cell.timing
+    for beta in (1.0, 0.6):
+        fast = robot.energy(beta, 5.0, tm).E_J
+        assert fast == pytest.approx(robot.period_direct(beta, 5.0, tm).E_J, rel=1e-9), beta
+    runs = CellForward(cell).run([1.0, 0.6], [5.0, 5.0])
+    for run in runs:
+        assert abs(run.tracking.energy_deviation_pct) < 0.1, run.name
+        assert np.all(run.tracking.torque_deviation_pct <= 0.1), run.name
+        assert np.all(run.tracking.max_error_rad < 1e-5), run.name
+    assert np.array_equal(np.unique(runs[1].piece), [0, 1, 2])

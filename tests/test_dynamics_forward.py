@@ -160,10 +160,16 @@ def test_advance_in_chunks_equals_one_run_and_reset_repeats_it():
         loop.record()
     whole = loop.run()
     loop.reset()
+    assert loop.step_index == 0 and not loop.done
     for _ in range(7):
         loop.advance(250)
     assert loop.done and loop.step_index == N
-    assert np.array_equal(loop.record().tau_m, whole.tau_m)
+    again = loop.record()
+    assert again.tau_m is not whole.tau_m and np.array_equal(again.tau_m, whole.tau_m)
+    assert np.array_equal(again.q, whole.q)
+    # a reset restores step 0's model (the load of step 400 is undone)
+    fresh = ForwardLoop(model, axes, ctrl, q[0].reshape(2, 2), events=events).run()
+    assert np.array_equal(fresh.tau_m, whole.tau_m)
 
 
 def test_bad_inputs_are_refused():

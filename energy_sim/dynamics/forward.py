@@ -187,14 +187,16 @@ class _Run:
             )
         self.TAU[self.N] = data.actuator_force[self.a_idx]
         R, n, N = self.R, self.n, self.N
-        Q, V, TAU = (x.reshape(N + 1, R, n) for x in (self.Q, self.V, self.TAU))
+        # copies: a loop that is reset and run again refills its buffers
+        Q, V, TAU = (x.reshape(N + 1, R, n).copy() for x in (self.Q, self.V, self.TAU))
         qd = np.empty_like(V)
         qd[:N] = 0.5 * (V[:N] + V[1:])
         qd[N] = V[N]
         qdd = np.zeros_like(V)
         qdd[:N] = (V[1:] - V[:N]) / self.h
         t = self.h * np.arange(N + 1)
-        return ForwardRecord(t, Q, qd, qdd, TAU, qd * self.axes.gear, P_ac)
+        P = None if P_ac is None else P_ac.copy()
+        return ForwardRecord(t, Q, qd, qdd, TAU, qd * self.axes.gear, P)
 
 
 class ForwardLoop:
