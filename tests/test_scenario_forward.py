@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import yaml
 
@@ -113,3 +114,18 @@ def test_cli_runs_a_program_with_a_pick(tmp_path, short_program, capsys, dynamic
     assert "Forward simulation (MuJoCo step 1.000 ms, servo 10 Hz" in text
     assert "torque saturation [s]" in text and "max tracking error [mrad]" in text
     assert res["energy_J"]["E_ac_J"] == pytest.approx(tr["E_forward_J"], rel=1e-12)
+
+
+def test_bundled_pick_and_place_runs_forward(repo_root, tmp_path):
+    path = repo_root / "scenarios" / "kr210_pick_and_place.yaml"
+    setup = build_robot(load_scenario(path))
+    assert setup.forward == ForwardSettings()
+    run = setup.run()
+    p = run.plan
+    assert [m.mass_kg for m in p.payloads] == [170.0, 70.0]
+    assert [t for t, _ in p.payload_changes()] == [
+        s.t_end for s in p.segments if s.kind == "standstill"
+    ]
+    tr = run.tracking
+    assert abs(tr.energy_deviation_pct) < 0.1 and np.all(tr.torque_deviation_pct < 0.1)
+    assert np.all(tr.saturation_s == 0.0) and np.all(tr.max_error_rad < 1e-5)
