@@ -16,18 +16,17 @@ from energy_sim.scenario.base import StrictModel
 Step = Annotated[PtpStep | StandstillStep | PayloadStep | HomeStep, Field(discriminator="type")]
 
 
+#: The forward-mode keys of robot programs and cells (declared last in each scenario):
+#: ``dynamics``: "inverse" (default) computes the loads from the reference by inverse
+#: dynamics, "forward" simulates the arm under servo control at the physics step
+#: ``dt_s``; ``servo``: the position loop; ``forward_loop``: "coupled" (the drive chain
+#: in the step loop) or "recorded" (rollout, then the whole-trace drive).
+Dynamics = Literal["inverse", "forward"]
+LoopKind = Literal["coupled", "recorded"]
+
+
 class ForwardKeys(StrictModel):
-    """The keys that select and set up the forward mode (robot programs and cells).
-
-    ``dynamics``: "inverse" (default) computes the loads from the reference by
-    inverse dynamics; "forward" simulates the arm under servo control at the
-    physics step ``dt_s`` (``servo``: position loop; ``forward_loop``: "coupled"
-    drive chain in the step loop or "recorded" rollout then the whole-trace drive).
-    """
-
-    dynamics: Literal["inverse", "forward"] = "inverse"
-    servo: ServoParams = DEFAULT_SERVO
-    forward_loop: Literal["coupled", "recorded"] = "coupled"
+    """Checks and settings of the forward-mode keys ``dynamics``, ``servo``, ``forward_loop``."""
 
     @model_validator(mode="after")
     def _forward_keys(self):
@@ -85,6 +84,9 @@ class RobotProgramScenario(ForwardKeys):
     program: ProgramSchema
     dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.motion.program)
     hold_until_s: float | None = None  # wait at home until this time [s], e.g. the cycle end
+    dynamics: Dynamics = "inverse"  # forward: MuJoCo simulates the arm at the step dt_s
+    servo: ServoParams = DEFAULT_SERVO  # the joints' position loop (forward only)
+    forward_loop: LoopKind = "coupled"  # the drive chain in the step loop, or recorded
 
     @field_validator("dt_s")
     @classmethod

@@ -8,9 +8,10 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from energy_sim.cell.study import StudySettings
+from energy_sim.dynamics.servo import DEFAULT_SERVO, ServoParams
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
-from energy_sim.scenario.robot_program import ForwardKeys, ProgramSchema
+from energy_sim.scenario.robot_program import Dynamics, ForwardKeys, LoopKind, ProgramSchema
 
 
 class CellRobotSpec(StrictModel):
@@ -70,6 +71,9 @@ class WeldingCellScenario(ForwardKeys):
     #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
     #: not read otherwise
     definitions: dict[str, Any] = Field(default_factory=dict)
+    dynamics: Dynamics = "inverse"  # forward: the strategies' periods also run forward
+    servo: ServoParams = DEFAULT_SERVO  # the joints' position loop (forward only)
+    forward_loop: LoopKind = "coupled"  # the drive chain in the step loop, or recorded
 
     @field_validator("transfer_time_s")
     @classmethod
