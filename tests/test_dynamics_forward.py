@@ -203,8 +203,9 @@ def test_axes_in_any_order_read_the_same_steps():
     assert np.array_equal(a.tau_m, b.tau_m[:, ::-1]) and np.array_equal(a.q, b.q[:, ::-1])
 
 
-def test_a_diverging_run_is_an_error_not_a_silent_reset():
+def test_a_diverging_run_is_an_error_not_a_silent_reset(tmp_path, monkeypatch):
     """Gains far beyond the step's stability limit: MuJoCo's warning becomes a ModelError."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT in the cwd
     model, axes, gains = two_arms(scale=1e5)
     model.actuator_forcerange[:] = (-1e12, 1e12)  # nothing bounds the force: ω·h >> 2
     ctrl, q = controls(model, axes, gains)

@@ -99,9 +99,8 @@ class RobotSetup:
 
     robot: RobotModel
     program: ProgramSpec
-    dt_s: float = (
-        1e-3  #: sample step [s] (the move home at override β: dt/β); forward: physics step
-    )
+    #: sample step [s] (the move home at override β: dt/β); the physics step if forward
+    dt_s: float = 1e-3
     hold_until_s: float | None = None  #: wait at home until this time [s]
     #: None: inverse dynamics of the reference (the default); else a forward run
     forward: ForwardSettings | None = None
