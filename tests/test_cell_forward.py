@@ -172,3 +172,45 @@ def test_payload_changes_in_a_cell_program(repo_root, setup):
         assert np.all(run.tracking.torque_deviation_pct <= 0.1), run.name
         assert np.all(run.tracking.max_error_rad < 1e-5), run.name
     assert np.array_equal(np.unique(runs[1].piece), [0, 1, 2])
+
+
+def test_the_coupled_loop_runs_the_same_inside_an_environment(setup, forward):
+    """An environment's step() advancing the loop by chunks sees the same physics steps."""
+    from energy_sim.drive.recorder import RecordingBank
+    from energy_sim.dynamics.forward import ForwardLoop
+    from energy_sim.dynamics.servo import servo_ctrl
+
+    cell, sm = setup.cell, forward.servo
+    R, N = len(cell.robots), len(forward.t) - 1
+    ctrl = np.zeros((N + 1, sm.model.nu))
+    for k, robot in enumerate(cell.robots):
+        _, ref = forward.reference(k, 1.0)
+        ctrl[:, sm.axes.actuator[k]] = servo_ctrl(
+            ref.tau_ff, ref.motion.q, ref.v, sm.gains[k], robot.robot.gear
+        )
+    q0 = np.array([forward.reference(k, 1.0)[1].motion.q[0] for k in range(R)])
+    drives = [r.params.drive for r in cell.robots]
+
+    class Env:  # the shape of a Gymnasium env around the loop: reset(), step() -> reward
+        def reset(self):
+            self.bank = RecordingBank(drives, forward.h, N)
+            self.loop = ForwardLoop(sm.model, sm.axes, ctrl, q0, hook=self.bank)
+
+        def step(self):
+            k0 = self.loop.step_index
+            k1 = self.loop.advance(997)
+            return -self.loop.P_ac[k0:k1].sum(axis=0) * forward.h, self.loop.done  # −E [J]
+
+    env = Env()
+    env.reset()
+    rewards, done = [], False
+    while not done:
+        reward, done = env.step()
+        rewards.append(reward)
+    bank = RecordingBank(drives, forward.h, N)
+    ForwardLoop(sm.model, sm.axes, ctrl, q0, hook=bank).run()
+    alone = np.array([tr.P_ac.sum() * forward.h for tr in bank.traces()])
+    np.testing.assert_allclose(-np.sum(rewards, axis=0), alone, rtol=1e-12)
+    assert [tr.P_ac.tolist() for tr in env.bank.traces()] == [
+        tr.P_ac.tolist() for tr in bank.traces()
+    ]
