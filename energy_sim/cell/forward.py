@@ -40,14 +40,11 @@ from energy_sim.motion.trajectory import check_override
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.forward import (
     ForwardSettings,
-    ProgramReference,
     applied_loads,
     build_servo_model,
     check_stability,
-    grid,
-    payload_events,
-    program_reference,
 )
+from energy_sim.robot.reference import ProgramReference, grid, payload_events, program_reference
 from energy_sim.robot.tracking import TrackingReport, tracking_report
 
 

@@ -4,7 +4,8 @@
 (:class:`~energy_sim.robot.params.RobotParams`), :mod:`.model` (the compiled
 robot with its inverse dynamics), :mod:`.run` (one program through the
 stages), :mod:`.forward` (the same program simulated forward under servo
-control), :mod:`.tracking` (its tracking report), :mod:`.columns` (the named
+control), :mod:`.reference` (its reference on the physics grid), :mod:`.tracking` (its
+tracking report), :mod:`.columns` (the named
 trace columns).
 """
 
