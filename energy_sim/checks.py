@@ -15,6 +15,8 @@ import numbers
 from collections.abc import Iterable
 from typing import NamedTuple
 
+import numpy as np
+
 from energy_sim.exceptions import ParameterError
 
 #: ``__pydantic_config__`` of every parameter dataclass: unknown keys are errors.
@@ -134,6 +136,45 @@ def check_limits(obj: object) -> None:
 def _quote(value: object) -> str:
     text = repr(list(value) if isinstance(value, tuple) else value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+#: Largest inertia entry of a payload [kg m²] (a 2 t load 2 m from its CoM is 8e3).
+MAX_INERTIA_KG_M2 = 1e4
+
+
+def check_inertia(name: str, value: Iterable[float]) -> tuple:
+    """A rigid body's inertia about its CoM [kg m²]: (Ixx, Iyy, Izz) or, full, (Ixx, Iyy,
+    Izz, Ixy, Ixz, Iyz) in MuJoCo's ``fullinertia`` order; principal moments > 0 and
+    satisfying the triangle inequality (A + B >= C). Returns the tuple of floats.
+    """
+    n = len(value) if isinstance(value, tuple | list) else 0
+    if n not in (3, 6):
+        raise ParameterError(
+            f"{name} = {value!r}: must be 3 (diagonal) or 6 (full) numbers [kg m^2]"
+        )
+    inertia = check_vector(name, value, n, "kg m^2")
+    if max(abs(x) for x in inertia) > MAX_INERTIA_KG_M2:
+        raise ParameterError(
+            f"{name} = {list(inertia)!r} kg m^2: each entry must be in "
+            f"[-{MAX_INERTIA_KG_M2:g}, {MAX_INERTIA_KG_M2:g}]"
+        )
+    principal = np.linalg.eigvalsh(inertia_matrix(inertia))
+    a, b, c = np.sort(principal)
+    if a <= 0 or a + b < c * (1.0 - 1e-9):
+        moments = tuple(float(x) for x in np.round(principal, 6))
+        raise ParameterError(
+            f"{name} = {inertia!r}: principal moments {moments} must be > 0 and satisfy the "
+            "triangle inequality (A + B >= C)"
+        )
+    return inertia
+
+
+def inertia_matrix(inertia: tuple) -> np.ndarray:
+    """3×3 inertia matrix of (Ixx, Iyy, Izz) or (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) [kg m²]."""
+    if len(inertia) == 3:
+        return np.diag(inertia)
+    ixx, iyy, izz, ixy, ixz, iyz = inertia
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
 def _check(name: str, value: float, unit: str, ok, rule: str) -> float:

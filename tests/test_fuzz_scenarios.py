@@ -35,6 +35,10 @@ from hypothesis import strategies as st  # noqa: E402
 
 from energy_sim.cli import main  # noqa: E402
 
+#: An overflow, a division by zero or an invalid operation anywhere is a failure: no
+#: such value may reach the physics (issue 15, deliver 4).
+pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
+
 REPO = Path(__file__).resolve().parent.parent
 HANG_S = 120  # a run that takes longer is a hang (the lightest runs take ~1-3 s)
 
@@ -70,20 +74,23 @@ HOSTILE: list[Any] = [
 EXTREMES = [1e308, -1e308, 1e-308, math.nan, math.inf, -math.inf, 0, -1]
 
 
-def _light(kind: str, data: dict) -> dict:
+def _light(data: dict) -> dict:
     """A copy of a bundled scenario that runs in seconds (same keys and structure)."""
     data = copy.deepcopy(data)
     data.pop("definitions", None)  # anchors are resolved on load; the copy needs none
+    kind = data.get("kind")
+    forward = data.get("dynamics") == "forward"  # forward: dt_s is the physics step, kept
     if kind == "cartesian_axis":
         data["test_T"]["points"] = 5
         data["test_t1"]["points"] = 5
         data["dt_s"] = 5e-3
-    elif kind == "kr210_spot_welding":
+    elif kind == "robot_program" and not forward:
         data["dt_s"] = 5e-3
     elif kind == "welding_cell":
         data["robots"] = dict(list(data["robots"].items())[:2])
         data["traces"] = []
-        data["dt_s"] = 5e-3
+        if not forward:
+            data["dt_s"] = 5e-3
         data["beta_grid_step"] = 0.05
     for key in ("model",):  # the models' paths are relative to the bundled file
         if key in data and isinstance(data[key], str):
@@ -91,13 +98,16 @@ def _light(kind: str, data: dict) -> dict:
     return data
 
 
-def _bundled(name: str) -> dict:
-    return yaml.safe_load((REPO / "scenarios" / f"{name}.yaml").read_text(encoding="utf-8"))
+def _bundled(path: Path) -> dict:
+    return yaml.safe_load(path.read_text(encoding="utf-8"))
 
 
+#: Every bundled scenario of a kind that runs on its own (a calibration needs logs).
+RUNNABLE = ("cartesian_axis", "robot_program", "welding_cell")
 BASES = {
-    name: _light(name, _bundled(name))
-    for name in ("cartesian_axis", "kr210_spot_welding", "welding_cell")
+    p.stem: _light(_bundled(p))
+    for p in sorted((REPO / "scenarios").glob("*.yaml"))
+    if _bundled(p).get("kind") in RUNNABLE
 }
 
 

@@ -59,9 +59,10 @@ def _hold_samples(name: str, T_s: float, dt_s: float, N: int) -> int:
     """Samples the brakes stay open after a motion end: ceil(T/Δt), inf → never close."""
     if T_s != T_s or T_s < 0:  # NaN or negative
         raise ParameterError(f"{name} = {T_s!r} s: must be >= 0 (inf = never close)")
-    if math.isinf(T_s):
+    steps = T_s / dt_s
+    if not steps < N + 1:  # inf, or longer than the trace (1e308 s overflows ceil)
         return N + 1
-    return max(0, math.ceil(T_s / dt_s - 1e-9))  # tolerance: 0.1/0.001 = 100.00000000000001
+    return max(0, math.ceil(steps - 1e-9))  # tolerance: 0.1/0.001 = 100.00000000000001
 
 
 def brake_schedule(

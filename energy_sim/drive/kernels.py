@@ -1072,3 +1072,15 @@ def period_sums(
     for k in range(n_sums):
         out[ROW_TOTAL, k] = pre[k] + home[k] + hold[k] + off[k]
     return status, sS, sm, sg, rS, rm, rg
+
+
+@njit(cache=True)
+def all_finite(a, b):
+    """True if every value of the arrays ``a`` and ``b`` (any shape) is finite."""
+    for x in a.ravel():
+        if not math.isfinite(x):
+            return False
+    for x in b.ravel():
+        if not math.isfinite(x):
+            return False
+    return True

@@ -85,7 +85,13 @@ def build_robot(scenario: Scenario, *, max_samples: int | None = DEFAULT_MAX_SAM
         plan = robot.plan(program)  # poses in range, every move plannable
     with _at(scenario, "program"):
         check_samples(plan, spec.dt_s, spec.hold_until_s, None, max_samples)
-    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s, max_samples)
+    forward = spec.forward_settings()
+    if forward is not None:
+        from energy_sim.robot.forward import check_servo
+
+        with _at(scenario, "servo"):
+            check_servo(robot, plan, forward.servo, spec.dt_s)
+    return RobotSetup(robot, program, spec.dt_s, spec.hold_until_s, max_samples, forward)
 
 
 def build_cell(
@@ -123,7 +129,15 @@ def build_cell(
         cell = Cell(robots, spec.transfer_time_s)
     if spec.clearance_m is not None:
         check_cell_clearance(scenario, spec.clearance_m)
-    return CellSetup(cell, spec.study_settings())
+    forward = spec.forward_settings()
+    if forward is None:
+        return CellSetup(cell, spec.study_settings())
+    from energy_sim.robot.forward import check_servo
+
+    for robot in cell.robots:
+        with _at(scenario, f"servo: robot {robot.name}"):
+            check_servo(robot.robot, robot.plan, forward.servo, spec.dt_s)
+    return CellSetup(cell, spec.study_settings(), forward, spec.placements(), spec.dt_s)
 
 
 def check_cell_clearance(scenario: Scenario, clearance_m: float) -> None:

@@ -8,12 +8,52 @@ from typing import Annotated, Literal
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
 from energy_sim.checks import MIN_STEP_S, number
-from energy_sim.motion.program import HomeStep, ProgramSpec, PtpStep, StandstillStep
+from energy_sim.dynamics.servo import DEFAULT_SERVO, MAX_TIMESTEP_S, ServoParams
+from energy_sim.motion.program import HomeStep, PayloadStep, ProgramSpec, PtpStep, StandstillStep
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
 
 #: A program step; ``type:`` selects the kind (tagged union).
-Step = Annotated[PtpStep | StandstillStep | HomeStep, Field(discriminator="type")]
+Step = Annotated[PtpStep | StandstillStep | PayloadStep | HomeStep, Field(discriminator="type")]
+
+
+#: The forward-mode keys of robot programs and cells (declared last in each scenario):
+#: ``dynamics``: "inverse" (default) computes the loads from the reference by inverse
+#: dynamics, "forward" simulates the arm under servo control at the physics step
+#: ``dt_s``; ``servo``: the position loop; ``forward_loop``: "coupled" (the drive chain
+#: in the step loop) or "recorded" (rollout, then the whole-trace drive).
+Dynamics = Literal["inverse", "forward"]
+LoopKind = Literal["coupled", "recorded"]
+
+
+class ForwardKeys(StrictModel):
+    """Checks and settings of the forward-mode keys ``dynamics``, ``servo``, ``forward_loop``."""
+
+    @model_validator(mode="after")
+    def _forward_keys(self):
+        if self.dynamics == "inverse":
+            for key in ("servo", "forward_loop"):
+                if key in self.model_fields_set:
+                    raise ValueError(
+                        f"{key}: only used with dynamics: forward; set dynamics: forward or "
+                        "remove the key"
+                    )
+        else:
+            dt_s = getattr(self, "dt_s", MAX_TIMESTEP_S)  # the scenario's sample step
+            if not dt_s <= MAX_TIMESTEP_S:
+                raise ValueError(
+                    f"dt_s = {dt_s!r} s: the forward mode integrates at dt_s, which must be "
+                    f"<= {MAX_TIMESTEP_S:g} s"
+                )
+        return self
+
+    def forward_settings(self):
+        """:class:`~energy_sim.robot.forward.ForwardSettings`, or None in the inverse mode."""
+        if self.dynamics == "inverse":
+            return None
+        from energy_sim.robot.forward import ForwardSettings
+
+        return ForwardSettings(servo=self.servo, loop=self.forward_loop)
 
 
 class ProgramSchema(StrictModel):
@@ -35,7 +75,7 @@ class ProgramSchema(StrictModel):
         return self._spec
 
 
-class RobotProgramScenario(StrictModel):
+class RobotProgramScenario(ForwardKeys):
     """Sample the program, split its loads in MuJoCo, run the drive chain, write traces."""
 
     kind: Literal["robot_program"]
@@ -45,6 +85,9 @@ class RobotProgramScenario(StrictModel):
     program: ProgramSchema
     dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.motion.program)
     hold_until_s: float | None = Field(default=None, le=1e6)  # wait at home until this time [s]
+    dynamics: Dynamics = "inverse"  # forward: MuJoCo simulates the arm at the step dt_s
+    servo: ServoParams = DEFAULT_SERVO  # the joints' position loop (forward only)
+    forward_loop: LoopKind = "coupled"  # the drive chain in the step loop, or recorded
 
     @field_validator("dt_s")
     @classmethod

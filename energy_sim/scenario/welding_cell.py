@@ -9,9 +9,10 @@ from pydantic import Field, field_validator, model_validator
 
 from energy_sim.cell.study import StudySettings
 from energy_sim.checks import MIN_STEP_S, number
+from energy_sim.dynamics.servo import DEFAULT_SERVO, ServoParams
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
-from energy_sim.scenario.robot_program import ProgramSchema
+from energy_sim.scenario.robot_program import Dynamics, ForwardKeys, LoopKind, ProgramSchema
 
 #: A base coordinate [m]: within a kilometre of the cell's origin.
 Coord = Annotated[float, Field(ge=-1e3, le=1e3)]
@@ -56,7 +57,7 @@ class BrakeWearSpec(StrictModel):
     lifetime_years: float = Field(default=14.0, gt=0, le=200)
 
 
-class WeldingCellScenario(StrictModel):
+class WeldingCellScenario(ForwardKeys):
     """Robots without shared workspace; R1..Rm in order, the leader sets t_gc (43)."""
 
     kind: Literal["welding_cell"]
@@ -74,6 +75,9 @@ class WeldingCellScenario(StrictModel):
     #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
     #: not read otherwise
     definitions: dict[str, Any] = Field(default_factory=dict)
+    dynamics: Dynamics = "inverse"  # forward: the strategies' periods also run forward
+    servo: ServoParams = DEFAULT_SERVO  # the joints' position loop (forward only)
+    forward_loop: LoopKind = "coupled"  # the drive chain in the step loop, or recorded
 
     @field_validator("transfer_time_s")
     @classmethod
