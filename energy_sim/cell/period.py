@@ -35,6 +35,7 @@ one whole trace (for reports and trace files); both agree to ~1e-12.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -180,19 +181,49 @@ class CellRobot:
         pre = (s.segment >= 0) & ~home  # [0, t_o)
         self._hold = _take(s, self.split, s.segment < 0)  # the arrival sample: home pose, rest
         self._pre_motion, self._pre_split = _take(s, self.split, pre)
+        self._home_motion, self._home_split = _take(s, self.split, home)
+        self._G = np.ascontiguousarray(self.robot.gear, dtype=float)
+        t_pre = np.append(self._pre_motion.t, self._home_motion.t[0])
+        self._pre_dt = np.diff(t_pre)
+        self._use_params(params)
+
+    def _use_params(self, params: RobotParams) -> None:
+        """The parts that depend on friction and drive (not on the split): loads, constants."""
         self._pre_loads = joint_loads(self._pre_split, self._pre_motion.qd, params.friction)
         self._pre_motor = motor_loads(self._pre_loads, self._pre_motion.qd, self.robot.gear)
-        self._home_motion, self._home_split = _take(s, self.split, home)
         hold_loads = joint_loads(self._hold[1], self._hold[0].qd, params.friction)
         self._hold_motor = motor_loads(hold_loads, self._hold[0].qd, self.robot.gear)
         # arrays of the compiled loops
         self._drive = drive_constants(params.drive)
         self._Kc = np.asarray(params.friction.K_c_Nm, dtype=float)
         self._Kv = np.asarray(params.friction.K_v_Nm_s_per_rad, dtype=float)
-        self._G = np.ascontiguousarray(self.robot.gear, dtype=float)
-        t_pre = np.append(self._pre_motion.t, self._home_motion.t[0])
-        self._pre_dt = np.diff(t_pre)
         self._cache: dict[tuple[float, float], _Cache] = {}
+
+    def with_params(self, params: RobotParams) -> CellRobot:
+        """This robot with other parameters, without MuJoCo when the mechanics are unchanged.
+
+        The reference plan, its samples and the MuJoCo split (τ_I, τ_g) depend
+        only on the payload, the balancer and the motion limits (and the
+        program); friction enters through the loads (Meike (7)) and the drive
+        through the chain, so a change of ``friction``, ``drive`` or ``brakes``
+        keeps the split and recomputes the loads and the cached periods. Any
+        other change builds the robot anew (MuJoCo once). Returns a new robot;
+        this one is unchanged.
+        """
+        old = self.params
+        if not isinstance(params, RobotParams):
+            raise ParameterError(f"params = {params!r}: expected RobotParams")
+        same_mechanics = (
+            params.payload == old.payload
+            and params.balancer == old.balancer
+            and params.limits == old.limits
+        )
+        if not same_mechanics:
+            return CellRobot(self.name, params, self.program, self.dt_s, self.standstill_dt_s)
+        other = copy.copy(self)
+        other.robot = self.robot.with_params(params)
+        other._use_params(params)
+        return other
 
     @property
     def params(self) -> RobotParams:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 
@@ -25,6 +27,17 @@ class RobotModel:
         self.gear = self.model.actuator_gear[idx.actuator, 0].copy()
         self.ranges = self.model.jnt_range[[self.model.dof_jntid[d] for d in idx.dof]].copy()
         self.dynamics = InverseDynamics(self.model)
+
+    def with_params(self, params: RobotParams) -> RobotModel:
+        """This robot with other ``params``: the compiled model is reused when the
+        payload and the balancer (the only parameters MuJoCo sees) are unchanged,
+        else compiled anew. Friction, limits, drive and brakes are not in the MJCF.
+        """
+        if params.payload != self.params.payload or params.balancer != self.params.balancer:
+            return RobotModel(params)
+        other = copy.copy(self)
+        other.params = params
+        return other
 
     def plan(self, program: ProgramSpec, home_override: float | None = None) -> ProgramPlan:
         """The program's moves planned within this robot's limits and joint ranges."""

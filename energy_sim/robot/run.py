@@ -16,17 +16,20 @@ the loads at its start (the drive chain's rectangle rule); the last sample
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from energy_sim.drive.brakes import BrakeSchedule, brake_schedule
 from energy_sim.drive.chain import PowerTrace, simulate_drive
 from energy_sim.drive.ledger import EnergyLedger, energy_ledger
+from energy_sim.dynamics.inverse import SplitTorques
 from energy_sim.dynamics.loads import JointLoads, MotorLoads, joint_loads, motor_loads
 from energy_sim.motion.program import Motion, ProgramPlan, ProgramSpec, ProgramTimings
 from energy_sim.motion.signals import timings_from_signals
 from energy_sim.robot.model import RobotModel
+from energy_sim.robot.params import RobotParams
 
 
 @dataclass(frozen=True)
@@ -48,17 +51,44 @@ class RobotRun:
     signal_timings: ProgramTimings  #: from the APPL_RUN / IN_HOME / STOPPED signals
 
 
+class ProgramMechanics(NamedTuple):
+    """The parts of a run that friction, drive and brakes do not change (MuJoCo's share)."""
+
+    plan: ProgramPlan
+    motion: Motion
+    split: SplitTorques  #: τ_I, τ_g (N, 6), Meike (4)
+
+
+def program_mechanics(
+    robot: RobotModel,
+    program: ProgramSpec,
+    dt_s: float = 1e-3,
+    hold_until_s: float | None = None,
+    home_override: float | None = None,
+) -> ProgramMechanics:
+    """Plan and sample ``program`` (Ruckig) and split its loads (MuJoCo)."""
+    p = robot.plan(program, home_override)
+    motion = p.sample(dt_s, hold_until_s)
+    return ProgramMechanics(p, motion, robot.dynamics.split(motion.q, motion.qd, motion.qdd))
+
+
 def run_program(
     robot: RobotModel,
     program: ProgramSpec,
     dt_s: float = 1e-3,
     hold_until_s: float | None = None,
     home_override: float | None = None,
+    mechanics: ProgramMechanics | None = None,
 ) -> RobotRun:
-    """Plan, sample, load, drive: one run of ``program`` on ``robot``."""
-    p = robot.plan(program, home_override)
-    motion = p.sample(dt_s, hold_until_s)
-    split = robot.dynamics.split(motion.q, motion.qd, motion.qdd)
+    """Plan, sample, load, drive: one run of ``program`` on ``robot``.
+
+    ``mechanics``: the plan, samples and split of this program on a robot of
+    the same payload, balancer and limits (:func:`program_mechanics`), reused
+    instead of running Ruckig and MuJoCo again.
+    """
+    if mechanics is None:
+        mechanics = program_mechanics(robot, program, dt_s, hold_until_s, home_override)
+    p, motion, split = mechanics
     loads = joint_loads(split, motion.qd, robot.params.friction)
     motor = motor_loads(loads, motion.qd, robot.gear)
     steps = np.diff(motion.t)
@@ -86,13 +116,45 @@ def run_program(
 
 @dataclass(frozen=True)
 class RobotSetup:
-    """A robot program ready to run (what a ``robot_program`` scenario builds)."""
+    """A robot program ready to run (what a ``robot_program`` scenario builds).
+
+    The plan, samples and MuJoCo split of the last override run are kept, so
+    that a run after :meth:`with_params` with other friction, drive or brake
+    parameters costs only the loads and the drive chain.
+    """
 
     robot: RobotModel
     program: ProgramSpec
     dt_s: float = 1e-3  #: sample step [s] (the move home at override β: dt/β)
     hold_until_s: float | None = None  #: wait at home until this time [s]
+    #: {home_override: ProgramMechanics} of the last run (one entry), shared by with_params
+    _mechanics: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def run(self, home_override: float | None = None) -> RobotRun:
         """:func:`run_program` with this setup's program and steps."""
-        return run_program(self.robot, self.program, self.dt_s, self.hold_until_s, home_override)
+        mech = self._mechanics.get(home_override)
+        if mech is None:
+            mech = program_mechanics(
+                self.robot, self.program, self.dt_s, self.hold_until_s, home_override
+            )
+            self._mechanics.clear()
+            self._mechanics[home_override] = mech
+        return run_program(
+            self.robot, self.program, self.dt_s, self.hold_until_s, home_override, mech
+        )
+
+    def with_params(self, params: RobotParams) -> RobotSetup:
+        """This setup with other robot parameters; MuJoCo and Ruckig are not run again
+        when payload, balancer and limits are unchanged (friction, drive, brakes only).
+        """
+        old = self.robot.params
+        other = RobotSetup(
+            self.robot.with_params(params), self.program, self.dt_s, self.hold_until_s
+        )
+        if (
+            params.payload == old.payload
+            and params.balancer == old.balancer
+            and params.limits == old.limits
+        ):
+            object.__setattr__(other, "_mechanics", self._mechanics)  # the same plan and split
+        return other
