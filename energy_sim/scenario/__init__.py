@@ -21,6 +21,7 @@ def schemas() -> dict[str, type]:
     Imported on call, so that physics modules can use ``scenario.base``
     without importing every schema (and the physics they validate).
     """
+    from energy_sim.scenario.calibration import CalibrationScenario
     from energy_sim.scenario.cartesian_axis import CartesianAxisScenario
     from energy_sim.scenario.robot_program import RobotProgramScenario
     from energy_sim.scenario.welding_cell import WeldingCellScenario
@@ -29,6 +30,7 @@ def schemas() -> dict[str, type]:
         "cartesian_axis": CartesianAxisScenario,
         "robot_program": RobotProgramScenario,
         "welding_cell": WeldingCellScenario,
+        "calibration": CalibrationScenario,
     }
 
 
