@@ -107,11 +107,34 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
     return report
 
 
+def run_calibration(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+    """Fit a base scenario's values to logs/targets; calibrated.yaml, results, figures."""
+    from energy_sim.calibration import build_calibration
+    from energy_sim.report.calibration import (
+        FILES,
+        calibrated_yaml,
+        format_report,
+        results_dict,
+        write_figures,
+    )
+
+    progress = None if quiet else (lambda msg: print(f"  {msg}", file=sys.stderr))
+    result = build_calibration(scenario).run(progress)
+    report = format_report(result)
+    with atomic_output_dir(out_dir) as tmp:
+        write_json(tmp / "results.json", results_dict(result, scenario.name))
+        (tmp / FILES["calibrated"]).write_text(calibrated_yaml(result), encoding="utf-8")
+        write_figures(result, tmp)
+        (tmp / FILES["report"]).write_text(report + "\n", encoding="utf-8")
+    return report
+
+
 #: The job run for each scenario kind.
 JOBS: dict[str, Callable[[Scenario, Path, bool], str]] = {
     "cartesian_axis": run_cartesian_axis,
     "robot_program": run_robot_program,
     "welding_cell": run_welding_cell,
+    "calibration": run_calibration,
 }
 
 

@@ -1,0 +1,176 @@
+"""Calibration end to end: synthetic-truth recovery, flags, calibrated.yaml, a cell, CMA-ES."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+from conftest import assert_close
+
+from energy_sim.calibration import build_calibration
+from energy_sim.calibration.grid import trace_means
+from energy_sim.cli import main
+from energy_sim.io.power_log import write_power_log
+from energy_sim.scenario import build_cell, build_robot, load_scenario
+
+#: The chosen "true" values of the synthetic test (the bundled defaults in brackets):
+#: cabinet 300 W (254), A1 viscous friction 420 N m s/rad (300), A2 Coulomb friction
+#: 210 N m (150), A2 winding 0.55 ohm (0.4), A1 brake coil 60 W (35).
+TRUTH = {
+    "robot.drive.P_cab_W": (300.0, 100.0, 600.0),
+    "robot.friction.K_v_Nm_s_per_rad.0": (420.0, 0.0, 1000.0),
+    "robot.friction.K_c_Nm.1": (210.0, 0.0, 500.0),
+    "robot.drive.motors.1.R_s0_ohm": (0.55, 0.1, 0.8),
+    "robot.drive.motors.0.P_brake_W": (60.0, 0.0, 200.0),
+}
+LOG_RATE_HZ, NOISE_W, SEED = 50.0, 30.0, 7
+
+
+def _write(path, doc) -> None:
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+
+
+def _truth_scenario(repo_root, tmp_path):
+    """The bundled robot program with the true values written in by hand."""
+    data = yaml.safe_load((repo_root / "scenarios" / "kr210_spot_welding.yaml").read_text())
+    robot = data["robot"]
+    robot["drive"] = {"P_cab_W": 300.0}
+    motors = [dict(m) for m in yaml.safe_load(yaml.safe_dump(_default_motors()))]
+    motors[1]["R_s0_ohm"] = 0.55
+    motors[0]["P_brake_W"] = 60.0
+    robot["drive"]["motors"] = motors
+    robot["friction"] = {
+        "K_c_Nm": [150.0, 210.0, 120.0, 40.0, 30.0, 15.0],
+        "K_v_Nm_s_per_rad": [420.0, 300.0, 200.0, 40.0, 30.0, 10.0],
+    }
+    path = tmp_path / "truth.yaml"
+    _write(path, data)
+    return path
+
+
+def _default_motors():
+    from energy_sim.drive.kr210 import KR210_MOTORS
+    from energy_sim.scenario.edit import to_data
+
+    return to_data(KR210_MOTORS)
+
+
+@pytest.fixture(scope="module")
+def synthetic(repo_root, tmp_path_factory):
+    """A 50 Hz "measured" log of the true robot with seeded noise, and the calibration file.
+
+    Each log sample is the mean power of its 20 ms interval (an averaging meter)
+    plus Gaussian noise of 30 W.
+    """
+    tmp = tmp_path_factory.mktemp("synthetic")
+    run = build_robot(load_scenario(_truth_scenario(repo_root, tmp))).run()
+    tr = run.trace
+    t = np.arange(0.0, tr.duration_s - 1e-9, 1.0 / LOG_RATE_HZ)
+    P = trace_means(tr.t, tr.steps_s, tr.P_ac, np.append(t, tr.duration_s))
+    P += np.random.default_rng(SEED).normal(0.0, NOISE_W, len(P))
+    write_power_log(tmp / "measured.csv", t, P)
+    calib = tmp / "calib.yaml"
+    _write(
+        calib,
+        {
+            "kind": "calibration",
+            "name": "fit_spot",
+            "scenario": str(repo_root / "scenarios" / "kr210_spot_welding.yaml"),
+            "measured": [{"power_csv": "measured.csv"}],
+            "parameters": [{"key": k, "min": lo, "max": hi} for k, (_, lo, hi) in TRUTH.items()],
+        },
+    )
+    out = tmp / "out"
+    assert main([str(calib), "--out", str(out), "--quiet"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    return run, res, out, calib
+
+
+def test_synthetic_truth_is_recovered_within_its_standard_errors(synthetic):
+    """Tolerance: 4 standard errors, and each standard error below 5 % of the value.
+
+    The estimator is unbiased here — without noise the same fit recovers every
+    value to 1e-6 (the log's interval means are exact window means) — so with
+    Gaussian noise the error of each value is N(0, std²) to first order; 4 std
+    is exceeded with probability 6e-5 per value (the seed is fixed anyway). The
+    5 % bound says the 40 s log really determines each value.
+    """
+    _, res, _, _ = synthetic
+    assert set(res["parameters"]) == set(TRUTH)
+    for key, (truth, lo, hi) in TRUTH.items():
+        p = res["parameters"][key]
+        assert p["identifiable"] and not p["at_bound"] and p["correlated_with"] == [], key
+        assert p["min"] == lo and p["max"] == hi
+        assert 0 < p["std"] < 0.05 * truth, key
+        assert abs(p["value"] - truth) <= 4 * p["std"], (key, p["value"], truth, p["std"])
+        assert abs(p["initial"] - truth) > 8 * p["std"]  # the fit started elsewhere
+
+
+def test_synthetic_fit_reaches_the_noise_floor(synthetic):
+    run, res, _, _ = synthetic
+    # window means of 10 samples: the noise of one mean is 30 W / sqrt(10) = 9.5 W
+    assert res["rms_W"]["before"] > 50.0
+    assert res["rms_W"]["after"] == pytest.approx(NOISE_W / math.sqrt(10), rel=0.2)
+    assert abs(res["energy_error_pct"]["before"]) > 5.0
+    assert abs(res["energy_error_pct"]["after"]) < 0.1
+    assert res["cost"]["after"] < 0.05 * res["cost"]["before"]
+    assert res["evaluations"] >= res["model_evaluations"] - 2 > 0
+    assert res["success"] is True and res["targets"] == []
+    (log,) = res["logs"]
+    assert log["windows"] == 200 and log["window_s"] == 0.2
+    assert log["E_measured_kJ"] == pytest.approx(run.ledger.E_ac_J / 1e3, rel=2e-3)
+
+
+def test_calibrated_yaml_runs_and_gives_the_fitted_model(synthetic):
+    _, res, out, _ = synthetic
+    scenario = load_scenario(out / "calibrated.yaml")
+    spec = scenario.spec
+    fitted = {k: p["value"] for k, p in res["parameters"].items()}
+    assert spec.robot.drive.P_cab_W == fitted["robot.drive.P_cab_W"]
+    assert spec.robot.friction.K_v_Nm_s_per_rad[0] == fitted["robot.friction.K_v_Nm_s_per_rad.0"]
+    assert spec.robot.drive.motors[1].R_s0_ohm == fitted["robot.drive.motors.1.R_s0_ohm"]
+    assert spec.robot.friction.K_c_Nm[0] == 150.0  # the unfitted values are the base's
+    E = build_robot(scenario).run().ledger.E_ac_J
+    log = res["logs"][0]
+    model_E = log["E_measured_kJ"] * (1 + log["energy_error_pct"]["after"] / 100)
+    assert_close(E / 1e3, model_E, rtol=1e-9, what="E_ac of calibrated.yaml")
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".energy_sim_run",
+        "calibrated.yaml",
+        "power.png",
+        "report.txt",
+        "results.json",
+    ]
+    report = (out / "report.txt").read_text()
+    assert "robot.drive.P_cab_W" in report and "rms(model - measured)" in report
+
+
+def test_parameters_the_data_cannot_tell_apart_are_flagged(synthetic, tmp_path):
+    """The brake chopper's resistance changes nothing (the capacitor's excess goes to the
+    chopper whatever R_D); two brake coils that are always open together only add up."""
+    _, _, _, calib = synthetic
+    doc = yaml.safe_load(calib.read_text())
+    doc["scenario"] = doc["scenario"]
+    doc["measured"][0]["power_csv"] = str(calib.parent / "measured.csv")
+    doc["parameters"] = [
+        {"key": "robot.drive.P_cab_W", "min": 100.0, "max": 600.0},
+        {"key": "robot.drive.bus.R_D_ohm", "min": 5.0, "max": 40.0},
+        {"key": "robot.drive.motors.2.P_brake_W", "min": 0.0, "max": 200.0},
+        {"key": "robot.drive.motors.3.P_brake_W", "min": 0.0, "max": 200.0},
+    ]
+    doc["fit"] = {"max_evaluations": 60}
+    path = tmp_path / "flags.yaml"
+    _write(path, doc)
+    result = build_calibration(load_scenario(path)).run()
+    p = {q.key: q for q in result.fit.parameters}
+    assert p["robot.drive.bus.R_D_ohm"].note == "changes no residual"
+    assert (
+        p["robot.drive.bus.R_D_ohm"].std is None and not p["robot.drive.bus.R_D_ohm"].identifiable
+    )
+    for key in ("robot.drive.motors.2.P_brake_W", "robot.drive.motors.3.P_brake_W"):
+        assert not p[key].identifiable and p[key].std is None, p[key]
+        assert "null space" in p[key].note
+    assert p["robot.drive.P_cab_W"].note == "" or "correlation" in p["robot.drive.P_cab_W"].note
