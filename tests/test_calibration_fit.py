@@ -174,3 +174,66 @@ def test_parameters_the_data_cannot_tell_apart_are_flagged(synthetic, tmp_path):
         assert not p[key].identifiable and p[key].std is None, p[key]
         assert "null space" in p[key].note
     assert p["robot.drive.P_cab_W"].note == "" or "correlation" in p["robot.drive.P_cab_W"].note
+
+
+def test_cell_target_fit_with_a_shared_key_keeps_comments_and_anchors(repo_root, tmp_path):
+    """Brake-coil power of A1 in every robot (inside the file's ``&cell_drive`` anchor) fitted
+    to a cell reference energy 2 kJ above the bundled one; the energy is linear in it."""
+    base = repo_root / "scenarios" / "welding_cell.yaml"
+    E0 = sum(r.runs["O1"].E_J for r in build_cell(load_scenario(base)).run().robots) / 1e3
+    key = "robots.*.robot.drive.motors.0.P_brake_W"
+    doc = {
+        "kind": "calibration",
+        "scenario": str(base),
+        "targets": [
+            {"quantity": "E_ref_kJ", "value": round(E0 + 2.0, 3)},
+            {"quantity": "change_pct", "strategy": "O3", "value": -1.7, "weight": 0.0},
+        ],
+        "parameters": [{"key": key, "min": 0.0, "max": 200.0}],
+    }
+    calib = tmp_path / "calib.yaml"
+    _write(calib, doc)
+    out = tmp_path / "out"
+    assert main([str(calib), "--out", str(out), "--quiet"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    p = res["parameters"][key]
+    assert p["initial"] == 10.0 and p["value"] > 10.0
+    t_E, t_change = res["targets"]
+    assert t_E["model_before"] == pytest.approx(E0, rel=1e-12)
+    assert t_E["model_after"] == pytest.approx(t_E["value"], rel=1e-7)
+    assert t_change["model_before"] != t_change["model_after"]  # reported, weight 0
+    assert res["rms_W"] == {"before": None, "after": None} and res["logs"] == []
+    text = (out / "calibrated.yaml").read_text()
+    source = base.read_text()
+    # written in place: the comments and the anchor are kept, one number changed
+    assert "cell_drive: &cell_drive" in text and "drive: *cell_drive" in text
+    assert text.splitlines()[:5] == source.splitlines()[:5]
+    changed = [
+        (a, b) for a, b in zip(source.splitlines(), text.splitlines(), strict=True) if a != b
+    ]
+    assert len(changed) == 1 and "P_brake_W: 10.0" in changed[0][0]
+    study = build_cell(load_scenario(out / "calibrated.yaml")).run()
+    assert sum(r.runs["O1"].E_J for r in study.robots) / 1e3 == pytest.approx(
+        t_E["model_after"], rel=1e-12
+    )
+    assert study.cell_change_pct("O3") == pytest.approx(t_change["model_after"], rel=1e-9)
+
+
+def test_cma_es_then_least_squares_recovers_the_truth_deterministically(synthetic, tmp_path):
+    pytest.importorskip("cma")
+    _, res_ls, _, calib = synthetic
+    doc = yaml.safe_load(calib.read_text())
+    doc["measured"][0]["power_csv"] = str(calib.parent / "measured.csv")
+    doc["fit"] = {"method": "cma", "max_evaluations": 150, "seed": 3}
+    path = tmp_path / "cma.yaml"
+    _write(path, doc)
+    runs = [build_calibration(load_scenario(path)).run() for _ in range(2)]
+    assert np.array_equal(runs[0].fit.x, runs[1].fit.x)  # seeded: the same numbers
+    res = runs[0].fit
+    assert res.method == "cma" and res.evaluations <= 2 * 150 + 1 + 2 * 5
+    assert "CMA-ES" in res.message and "least squares" in res.message
+    for p in res.parameters:
+        truth = TRUTH[p.key][0]
+        assert abs(p.value - truth) <= 4 * p.std, (p.key, p.value, truth, p.std)
+        # the same minimum as least squares alone (to a tenth of a standard error)
+        assert p.value == pytest.approx(res_ls["parameters"][p.key]["value"], abs=0.1 * p.std)

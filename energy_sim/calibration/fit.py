@@ -10,7 +10,8 @@ each range) and one trust region suit parameters of any unit.
 * ``cma``: CMA-ES (the ``cma`` package, optional extra ``calibration``) on the
   sum of squares, for non-smooth targets such as β_opt (a grid search whose
   optimum jumps between local minima); then, with ``polish``, least squares
-  from its best point. Seeded: the same file gives the same numbers.
+  from its best point. Each stage may spend ``max_evaluations``. Seeded: the
+  same file gives the same numbers.
 
 Statistics at the result, from a central-difference Jacobian J (one-sided at a
 bound): cov = s²·(JᵀJ)⁻¹ over the parameters not at a bound, with
@@ -124,9 +125,14 @@ def fit(
     u = u0
     try:
         if settings.method == "cma":
-            u, message = _cma(obj, u0, settings)
-            if settings.polish:
-                u, message = _least_squares(obj, u, settings)
+            try:
+                u, message = _cma(obj, u0, settings)
+            except _Budget:
+                u, message = obj.best[1], "CMA-ES stopped at max_evaluations"
+            if settings.polish:  # its own budget of max_evaluations
+                obj.budget = obj.n + settings.max_evaluations
+                u, polish = _least_squares(obj, u, settings)
+                message = f"{message}; least squares: {polish}"
         else:
             u, message = _least_squares(obj, u0, settings)
     except _Budget:

@@ -189,6 +189,15 @@ def build_calibration(scenario: Scenario) -> CalibrationSetup:
         )
     data = unshared(read_yaml(base_path))
     parameters = tuple(_parameter(src, i, p, base.spec) for i, p in enumerate(spec.parameters))
+    owner: dict[tuple, int] = {}
+    for i, p in enumerate(parameters):
+        for path in p.paths:
+            if path in owner:
+                raise ScenarioError(
+                    f"{src}: parameters[{i}].key = {p.key!r}: sets {'.'.join(map(str, path))}, "
+                    f"which parameters[{owner[path]}] sets too"
+                )
+            owner[path] = i
     robots = list(base.spec.robots) if kind == "welding_cell" else []
     targets = tuple(_target(src, i, t, kind, robots) for i, t in enumerate(spec.targets))
     model = ScenarioModel(base, data, parameters, (), targets, src)

@@ -148,19 +148,20 @@ class CalibrationScenario(StrictModel):
     description: str = ""
     scenario: str = Field(min_length=1)  #: the base scenario, relative to this file
     measured: tuple[MeasuredLogSpec, ...] = ()
-    targets: tuple[TargetSpec, ...] = ()
-    parameters: tuple[ParameterSpec, ...] = Field(min_length=1)
+    targets: tuple[TargetSpec, ...] = Field(default=(), validate_default=True)
+    parameters: tuple[ParameterSpec, ...] = Field(default=(), validate_default=True)
     fit: FitSpec = FitSpec()
 
-    @model_validator(mode="after")
-    def _check(self) -> CalibrationScenario:
-        if not self.measured and not self.targets:
-            raise ValueError("measured, targets: give at least one measured log or one target")
-        seen: dict[str, int] = {}
-        for i, p in enumerate(self.parameters):
-            if p.key in seen:
-                raise ValueError(
-                    f"parameters[{i}].key = {p.key!r}: given twice (also parameters[{seen[p.key]}])"
-                )
-            seen[p.key] = i
-        return self
+    @field_validator("targets")
+    @classmethod
+    def _some_data(cls, value: tuple, info) -> tuple:
+        if not value and not info.data.get("measured"):
+            raise ValueError("give at least one target or one measured log (measured:)")
+        return value
+
+    @field_validator("parameters")
+    @classmethod
+    def _parameters(cls, value: tuple[ParameterSpec, ...]) -> tuple[ParameterSpec, ...]:
+        if not value:
+            raise ValueError("give at least one value to fit ({key, min, max})")
+        return value

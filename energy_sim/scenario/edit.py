@@ -190,11 +190,18 @@ def render_yaml(source: str, data: dict, edits: Mapping[Path_, float], header: s
     The result reads back as ``data`` in either case.
     """
     text = _edit_in_place(source, edits)
-    if text is not None and yaml.safe_load(text) == data:
+    if text is not None and _read(yaml.safe_load(text)) == _read(data):
         return text
     head = "".join(f"# {line}\n".replace("# \n", "#\n") for line in header.splitlines())
     body = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
     return head + body
+
+
+def _read(data: Any) -> Any:
+    """The data the model reads (a welding cell's ``definitions`` block is not)."""
+    if isinstance(data, dict) and "definitions" in data:
+        return {k: v for k, v in data.items() if k != "definitions"}
+    return data
 
 
 def _edit_in_place(source: str, edits: Mapping[Path_, float]) -> str | None:
