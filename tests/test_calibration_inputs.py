@@ -133,7 +133,8 @@ def test_a_log_that_does_not_cover_the_run(tmp_path, capsys, program):
         ("t_s,P_ac_W\n0.0,100\n0.05,\n", "line 3: P_ac_W = '': not a number"),
         (
             "time,P\n0.0,100\n",
-            "line 1: header needs the columns t_s and P_ac_W (others are ignored), missing t_s, P_ac_W; got ['time', 'P']",
+            "line 1: header needs the columns t_s and P_ac_W (others are ignored), missing "
+            "t_s, P_ac_W; got ['time', 'P']",
         ),
         (
             "t_s,P_ac_W\n0.0,100\n0.5,100\n1.0,100\n",
@@ -178,8 +179,8 @@ def test_targets_and_logs_checked_against_the_base(tmp_path, capsys, program, ce
         ),
     )
     assert (
-        msg
-        == "targets[0].quantity = 'E_ac_kJ': not a quantity of a welding_cell; allowed: E_ref_kJ, E_kJ, change_pct, beta_opt"
+        msg == "targets[0].quantity = 'E_ac_kJ': not a quantity of a welding_cell; allowed: "
+        "E_ref_kJ, E_kJ, change_pct, beta_opt"
     )
     msg = _run(
         tmp_path,
@@ -228,8 +229,8 @@ def test_schema_errors(tmp_path, capsys, program):
         _doc(program, targets=[{"quantity": "change_pct", "value": -3, "strategy": "O1"}]),
     )
     assert (
-        msg
-        == "targets[0].strategy = 'O1': quantity change_pct needs one of O2-O6 (the change against O1)"
+        msg == "targets[0].strategy = 'O1': quantity change_pct needs one of O2-O6 "
+        "(the change against O1)"
     )
     msg = _run(tmp_path, capsys, _doc(program, targets=[]))
     assert msg == "targets: give at least one target or one measured log (measured:)"
