@@ -258,9 +258,8 @@ def _statistics(keys, x0, x, u, lo, hi, J, r, settings):
             for i in range(n)
             if i != j and np.isfinite(corr[j, i]) and abs(corr[j, i]) > limit
         )
-        note = notes[j] or (
-            f"|correlation| > {limit:g} with {', '.join(partners)}" if partners else ""
-        )
+        shown = ", ".join(partners[:3]) + (f" and {len(partners) - 3} more" if partners[3:] else "")
+        note = notes[j] or (f"|correlation| > {limit:g} with {shown}" if partners else "")
         params.append(
             ParameterFit(
                 key=keys[j],

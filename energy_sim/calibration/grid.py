@@ -35,10 +35,12 @@ def window_edges(duration_s: float, window_s: float) -> Array:
     """Edges 0 = a_0 < … < a_K = duration [s] of windows ``window_s`` wide, shape (K + 1,)."""
     if not (duration_s > 0 and window_s > 0):
         raise DataError(f"duration {duration_s!r} s and window {window_s!r} s: must be > 0")
-    n = max(1, int(np.floor(duration_s / window_s + 1e-9)))
-    edges = np.append(np.arange(n) * window_s, duration_s)
-    if n > 1 and edges[-1] - edges[-2] < 0.5 * window_s:
-        edges = np.delete(edges, -2)  # a short tail joins the window before
+    n = int(np.floor(duration_s / window_s + 1e-9))
+    edges = np.arange(n + 1) * window_s
+    tail = duration_s - edges[-1]
+    if n == 0 or tail >= 0.5 * window_s:
+        return np.append(edges, duration_s)  # a last, shorter window
+    edges[-1] = duration_s  # a short tail (or rounding) joins the window before
     return edges
 
 
