@@ -11,7 +11,7 @@ import yaml
 from conftest import assert_close
 
 from energy_sim.calibration import build_calibration
-from energy_sim.calibration.grid import trace_means
+from energy_sim.calibration.grid import meter_samples
 from energy_sim.cli import main
 from energy_sim.io.power_log import write_power_log
 from energy_sim.scenario import build_cell, build_robot, load_scenario
@@ -68,8 +68,7 @@ def synthetic(repo_root, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("synthetic")
     run = build_robot(load_scenario(_truth_scenario(repo_root, tmp))).run()
     tr = run.trace
-    t = np.arange(0.0, tr.duration_s - 1e-9, 1.0 / LOG_RATE_HZ)
-    P = trace_means(tr.t, tr.steps_s, tr.P_ac, np.append(t, tr.duration_s))
+    t, P = meter_samples(tr.t, tr.steps_s, tr.P_ac, LOG_RATE_HZ)
     P += np.random.default_rng(SEED).normal(0.0, NOISE_W, len(P))
     write_power_log(tmp / "measured.csv", t, P)
     calib = tmp / "calib.yaml"

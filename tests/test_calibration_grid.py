@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from energy_sim.calibration.grid import log_means, trace_means, window_edges
+from energy_sim.calibration.grid import log_means, meter_samples, trace_means, window_edges
 from energy_sim.exceptions import DataError
 from energy_sim.io.power_log import PowerLog
 
@@ -47,3 +47,13 @@ def test_a_log_that_misses_the_run_is_refused():
         log_means(log, 1.0, [0.0, 6.0])
     with pytest.raises(DataError, match=r"the run needs -1 \.\. 2 s"):
         log_means(log, -1.0, [0.0, 3.0])
+
+
+def test_meter_samples_of_a_trace_give_back_its_window_means():
+    t = np.arange(0.0, 3.0, 1e-3)
+    P = 500.0 + 400.0 * np.sign(np.sin(7 * t))
+    t_log, P_log = meter_samples(t, 1e-3, P, 50.0)
+    assert len(t_log) == 150 and t_log[1] == pytest.approx(0.02)
+    log = PowerLog(t_log, P_log)
+    edges = window_edges(3.0, 0.2)
+    assert log_means(log, 0.0, edges) == pytest.approx(trace_means(t, 1e-3, P, edges), rel=1e-9)

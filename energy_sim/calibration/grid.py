@@ -86,3 +86,19 @@ def check_coverage(log: PowerLog, start_s: float, end_s: float) -> None:
             f"{start_s:.6g} .. {end_s:.6g} s (t0_s plus the run's {end_s - start_s:.6g} s); "
             "record the whole run or set t0_s"
         )
+
+
+def meter_samples(t: ArrayLike, dt: ArrayLike, P: ArrayLike, rate_hz: float) -> tuple[Array, Array]:
+    """What an averaging power meter at ``rate_hz`` logs of a trace: (t_s, P_ac_W) (M,).
+
+    Sample k is the mean power over [k/rate, (k + 1)/rate) of the run, stamped
+    at its start (the reading :func:`log_means` assumes); for synthetic logs
+    (tests, benchmarks) — add the meter's noise to P.
+    """
+    t = np.asarray(t, dtype=float)
+    steps = np.broadcast_to(np.asarray(dt, dtype=float), t.shape)
+    duration = float(t[-1] + steps[-1] - t[0])
+    step = 1.0 / rate_hz
+    stamps = np.arange(0.0, duration - 1e-9, step)
+    edges = np.append(stamps, duration)
+    return t[0] + stamps, trace_means(t, steps, P, edges)
