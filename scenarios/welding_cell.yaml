@@ -25,17 +25,20 @@
 #   with little change of the gravity load. R4's t_h is the longest such a
 #   swing allows (2.369 s instead of 2.41 s); its t_c keeps beta_min = 38 %
 #   exact (usage 0.9116).
-# * Drive (`cell_drive` below, estimates): bigger motors than the generic
-#   KR210-class set (rated 30 N m on A1-A2, k_t 3 N m/A, R 0.2 ohm), inverter
-#   losses from 99 % rated efficiency, 10/8 W brake coils: sized so that a
-#   robot standing at HOME with 154 kg and the brakes open draws 176 W above
-#   the cabinet (coils 54 W, copper 69 W, inverters 50 W, rectifier 3 W),
-#   inside the 140-190 W that Table III implies (docs/calibration.md). The 210 kg robots R2 and R4 draw
-#   ~270 W, above that band. The cabinet's 254 W is the Skoda measurement
-#   (docs/kr210_parameters.md §5a, MEAS).
-# * Regeneration: the 2.5 mF bus holds only ~55 J between U_off and U_on, so
-#   most braking energy of the heavy handling robots goes to the brake chopper
-#   (about 19 of R2's 59 kJ per cycle).
+# * Drive and friction (estimates, calibrated): the drive set below (`cell_motors`,
+#   `cell_inverters`, `cell_bus`) is shared by the four robots; its brake coils,
+#   A2/A3/A5 windings, inverter current share k_igbt and bus capacitance, the
+#   A2/A3 friction, and per robot the A1 friction and the cabinet power were
+#   fitted to Table III (reference energies, O2-O6 changes) and Table II (beta_opt)
+#   by scenarios/calibrate_welding_cell.yaml (bounded least squares, plausible
+#   ranges; docs/calibration.md has the ranges, the result and the residuals).
+#   Reached: reference energies within 1.7 % per robot, the cell's O2-O6 changes
+#   within 0.9 points, beta_opt of R2/R3/R4 within 2 points. Not reached: R4's
+#   O4-O6 (about 2 points short), see docs/calibration.md. The timing (usage,
+#   beta_min) is unchanged. Cabinet powers 203-282 W bracket the Skoda
+#   measurements (218-278 W, docs/kr210_parameters.md §5a, MEAS).
+# * Regeneration: the 4.5 mF bus holds only ~100 J between U_off and U_on, so
+#   most braking energy of the heavy handling robots goes to the brake chopper.
 kind: welding_cell
 name: welding_cell
 description: Meike et al. 2014 four-robot spot-welding / handling cell, Tables II-III
@@ -53,21 +56,26 @@ clearance_m: 0.30             # robots keep this distance at all program poses
 traces: [O1, O6]              # per-robot trace files written for these strategies
 
 definitions:                  # YAML anchors used below (not read otherwise)
-  cell_drive: &cell_drive
-    motors:
-      - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.20, P_brake_W: 10.0}
-      - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.20, P_brake_W: 10.0}
-      - {tau_N_Nm: 25.0, n_N_rpm: 3000.0, I_N_A: 8.3, eta_N: 0.95, R_s0_ohm: 0.25, P_brake_W: 10.0}
-      - {tau_N_Nm: 6.0, n_N_rpm: 3000.0, I_N_A: 4.0, eta_N: 0.90, R_s0_ohm: 1.0, P_brake_W: 8.0}
-      - {tau_N_Nm: 4.0, n_N_rpm: 3000.0, I_N_A: 3.0, eta_N: 0.88, R_s0_ohm: 1.5, P_brake_W: 8.0}
-      - {tau_N_Nm: 3.0, n_N_rpm: 3000.0, I_N_A: 2.5, eta_N: 0.86, R_s0_ohm: 2.0, P_brake_W: 8.0}
-    inverters:   # P_loss_N = (1/0.99 - 1) * P_mel_N, I_N as the motor's, k_igbt 0.95
-      - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.95}
-      - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.95}
-      - {P_loss_N_W: 83.5, I_N_A: 8.3, k_igbt: 0.95}
-      - {P_loss_N_W: 21.2, I_N_A: 4.0, k_igbt: 0.95}
-      - {P_loss_N_W: 14.4, I_N_A: 3.0, k_igbt: 0.95}
-      - {P_loss_N_W: 11.0, I_N_A: 2.5, k_igbt: 0.95}
+  # The drive set shared by the four robots (estimates; values marked "fit" come from
+  # scenarios/calibrate_welding_cell.yaml, docs/calibration.md): larger motors than the
+  # generic KR210-class guesses (rated 30 N m on A1-A2, k_t 3 N m/A), brake coils of
+  # 7.5 W (fit), windings of A2/A3/A5 (fit) that make holding at HOME cost what Table
+  # III's O2/O3 columns imply.
+  cell_motors: &cell_motors
+    - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.20, P_brake_W: 7.467}
+    - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.07134, P_brake_W: 7.467}
+    - {tau_N_Nm: 25.0, n_N_rpm: 3000.0, I_N_A: 8.3, eta_N: 0.95, R_s0_ohm: 0.1113, P_brake_W: 7.467}
+    - {tau_N_Nm: 6.0, n_N_rpm: 3000.0, I_N_A: 4.0, eta_N: 0.90, R_s0_ohm: 1.0, P_brake_W: 7.467}
+    - {tau_N_Nm: 4.0, n_N_rpm: 3000.0, I_N_A: 3.0, eta_N: 0.88, R_s0_ohm: 0.6088, P_brake_W: 7.467}
+    - {tau_N_Nm: 3.0, n_N_rpm: 3000.0, I_N_A: 2.5, eta_N: 0.86, R_s0_ohm: 2.0, P_brake_W: 7.467}
+  cell_inverters: &cell_inverters   # P_loss_N = (1/0.99 - 1) * P_mel_N, I_N as the motor's
+    - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.972}
+    - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.972}
+    - {P_loss_N_W: 83.5, I_N_A: 8.3, k_igbt: 0.972}
+    - {P_loss_N_W: 21.2, I_N_A: 4.0, k_igbt: 0.972}
+    - {P_loss_N_W: 14.4, I_N_A: 3.0, k_igbt: 0.972}
+    - {P_loss_N_W: 11.0, I_N_A: 2.5, k_igbt: 0.972}
+  cell_bus: &cell_bus {C_dc_F: 4.544e-3}   # DC-link capacitance (fit; other bus values default)
 
 robots:
   R1:   # spot welding, leading robot
@@ -75,7 +83,10 @@ robots:
     base_yaw_deg: -90.0
     robot:
       payload: {mass_kg: 154.0, com_m: [0.0, 0.0, 0.24]}
-      drive: *cell_drive
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 281.7}
+      friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
+        K_c_Nm: [223.2, 22.84, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1372.0, 1280.0, 780.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]
@@ -135,7 +146,10 @@ robots:
     base_yaw_deg: -90.0
     robot:
       payload: {mass_kg: 210.0, com_m: [0.0, 0.0, 0.24], inertia_kg_m2: [5.607, 8.407, 5.95]}
-      drive: *cell_drive
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 203.3}
+      friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
+        K_c_Nm: [24.75, 22.84, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1335.0, 1280.0, 780.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]
@@ -167,7 +181,10 @@ robots:
     base_yaw_deg: 90.0
     robot:
       payload: {mass_kg: 154.0, com_m: [0.0, 0.0, 0.24]}
-      drive: *cell_drive
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 204.1}
+      friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
+        K_c_Nm: [26.14, 22.84, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1168.0, 1280.0, 780.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]
@@ -215,7 +232,10 @@ robots:
     base_yaw_deg: 90.0
     robot:
       payload: {mass_kg: 210.0, com_m: [0.0, 0.0, 0.24], inertia_kg_m2: [5.607, 8.407, 5.95]}
-      drive: *cell_drive
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 203.0}
+      friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
+        K_c_Nm: [29.92, 22.84, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [735.6, 1280.0, 780.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]

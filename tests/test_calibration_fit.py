@@ -176,7 +176,7 @@ def test_parameters_the_data_cannot_tell_apart_are_flagged(synthetic, tmp_path):
 
 
 def test_cell_target_fit_with_a_shared_key_keeps_comments_and_anchors(repo_root, tmp_path):
-    """Brake-coil power of A1 in every robot (inside the file's ``&cell_drive`` anchor) fitted
+    """Brake-coil power of A1 in every robot (inside the file's ``&cell_motors`` anchor) fitted
     to a cell reference energy 2 kJ above the bundled one; the energy is linear in it."""
     base = repo_root / "scenarios" / "welding_cell.yaml"
     E0 = sum(r.runs["O1"].E_J for r in build_cell(load_scenario(base)).run().robots) / 1e3
@@ -196,7 +196,7 @@ def test_cell_target_fit_with_a_shared_key_keeps_comments_and_anchors(repo_root,
     assert main([str(calib), "--out", str(out), "--quiet"]) == 0
     res = json.loads((out / "results.json").read_text())
     p = res["parameters"][key]
-    assert p["initial"] == 10.0 and p["value"] > 10.0
+    assert p["initial"] == 7.467 and p["value"] > 7.467
     t_E, t_change = res["targets"]
     assert t_E["model_before"] == pytest.approx(E0, rel=1e-12)
     assert t_E["model_after"] == pytest.approx(t_E["value"], rel=1e-7)
@@ -205,12 +205,12 @@ def test_cell_target_fit_with_a_shared_key_keeps_comments_and_anchors(repo_root,
     text = (out / "calibrated.yaml").read_text()
     source = base.read_text()
     # written in place: the comments and the anchor are kept, one number changed
-    assert "cell_drive: &cell_drive" in text and "drive: *cell_drive" in text
+    assert "cell_motors: &cell_motors" in text and "motors: *cell_motors" in text
     assert text.splitlines()[:5] == source.splitlines()[:5]
     changed = [
         (a, b) for a, b in zip(source.splitlines(), text.splitlines(), strict=True) if a != b
     ]
-    assert len(changed) == 1 and "P_brake_W: 10.0" in changed[0][0]
+    assert len(changed) == 1 and "P_brake_W: 7.467" in changed[0][0]
     study = build_cell(load_scenario(out / "calibrated.yaml")).run()
     assert sum(r.runs["O1"].E_J for r in study.robots) / 1e3 == pytest.approx(
         t_E["model_after"], rel=1e-12
@@ -236,3 +236,26 @@ def test_cma_es_then_least_squares_recovers_the_truth_deterministically(syntheti
         assert abs(p.value - truth) <= 4 * p.std, (p.key, p.value, truth, p.std)
         # the same minimum as least squares alone (to a tenth of a standard error)
         assert p.value == pytest.approx(res_ls["parameters"][p.key]["value"], abs=0.1 * p.std)
+
+
+def test_the_bundled_cell_meets_the_paper_calibration_acceptance(repo_root):
+    """scenarios/calibrate_welding_cell.yaml at its start (= the bundled cell): reference
+    energies within 5 % of Table III per robot and cell, the cell's O2-O6 changes within
+    1.5 points, Table II's interior beta_opt within 3 points (docs/calibration.md)."""
+    setup = build_calibration(
+        load_scenario(repo_root / "scenarios" / "calibrate_welding_cell.yaml")
+    )
+    assert len(setup.targets) == 39 and len(setup.parameters) == 21
+    out = setup.model.evaluate(setup.x0)
+    for t, model in zip(setup.targets, out.targets, strict=True):
+        s, what = t.spec, f"{s.quantity} {s.robot} {s.strategy} {s.T_b_s}" if (s := t.spec) else ""
+        if s.quantity == "E_ref_kJ":
+            assert abs(model - s.value) <= 0.05 * s.value, what
+        elif s.quantity == "change_pct" and s.robot is None:
+            assert abs(model - s.value) <= 1.5, what
+        elif s.quantity == "beta_opt":
+            assert abs(model - s.value) <= 0.03, what
+    # the timing is not part of the fit: Table II's usage and beta_min stay
+    tm = setup.model._setup.cell.timing
+    assert [round(u, 2) for u in tm.usage] == [1.0, 0.48, 0.79, 0.91]
+    assert [round(b, 2) for b in tm.beta_min] == [1.0, 0.08, 0.2, 0.38]

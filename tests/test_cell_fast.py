@@ -99,14 +99,14 @@ def test_consecutive_periods_give_n_times_the_periodic_energy(cell, k, T_b):
 
 
 def test_the_periodic_state_keeps_the_charge_left_when_the_brakes_close(cell):
-    """R1 (the leader) closes its brakes only with T_b < t_t: then ~300 J stay in the bus."""
+    """R1 (the leader) closes its brakes only with T_b < t_t: then ~200 J stay in the bus."""
     tm = cell.timing
     r1 = cell.robots[0]
     charge = lambda s: s.S_J - s.m_J  # noqa: E731
     assert r1.energy(1.0, 20.0, tm).start == IDLE_BUS  # brakes open all period: drained
     kept = charge(r1.energy(1.0, 0.1, tm).start)
     assert (
-        200.0
+        100.0
         < kept
         < 0.5
         * r1.params.drive.bus.C_dc_F

@@ -53,7 +53,7 @@ def test_wildcards_expand_over_robots_and_items(cell):
     assert [p[1] for p in paths] == ["R1", "R2", "R3", "R4"]
     paths = expand_key(spec, "robots.R2.robot.drive.motors.*.P_brake_W")
     assert [p[5] for p in paths] == [0, 1, 2, 3, 4, 5]
-    assert [value_at(spec, p) for p in paths] == [10.0, 10.0, 10.0, 8.0, 8.0, 8.0]
+    assert [value_at(spec, p) for p in paths] == [7.467] * 6
 
 
 @pytest.mark.parametrize(
@@ -100,10 +100,11 @@ def test_set_value_inserts_only_what_is_missing(program):
 
 def test_anchors_are_undone_before_editing(cell):
     data = read_yaml(cell)
-    assert data["robots"]["R1"]["robot"]["drive"] is data["robots"]["R2"]["robot"]["drive"]
+    motors = lambda d, r: d["robots"][r]["robot"]["drive"]["motors"]  # noqa: E731
+    assert motors(data, "R1") is motors(data, "R2")  # the &cell_motors anchor
     copy = unshared(data)
     assert copy == data
-    assert copy["robots"]["R1"]["robot"]["drive"] is not copy["robots"]["R2"]["robot"]["drive"]
+    assert motors(copy, "R1") is not motors(copy, "R2")
 
 
 def _edited(path, edits):
@@ -123,12 +124,14 @@ def test_render_in_place_keeps_comments_and_anchors(cell):
     text = render_yaml(source, _edited(cell, edits), edits)
     assert (
         text.count("\n") == source.count("\n")
-        and "&cell_drive" in text
+        and "&cell_motors" in text
         and "# The four-robot" in text
     )
     spec = validate(WeldingCellScenario, yaml.safe_load(text), "x")
     assert all(r.robot.drive.motors[1].R_s0_ohm == 0.125 for r in spec.robots.values())
     assert all(r.robot.drive.motors[0].R_s0_ohm == 0.2 for r in spec.robots.values())
+    changed = [a for a, b in zip(source.splitlines(), text.splitlines(), strict=True) if a != b]
+    assert len(changed) == 1 and "R_s0_ohm: 0.07134" in changed[0]
 
 
 def test_render_expands_when_an_anchor_would_change_other_robots(cell):
@@ -138,10 +141,10 @@ def test_render_expands_when_an_anchor_would_change_other_robots(cell):
     data = _edited(cell, edits)
     text = render_yaml(source, data, edits, header="calibrated\nsecond line")
     assert text.startswith("# calibrated\n# second line\nkind: welding_cell\n")
-    assert "&cell_drive" not in text and yaml.safe_load(text) == data
+    assert "&cell_motors" not in text and yaml.safe_load(text) == data
     spec = validate(WeldingCellScenario, yaml.safe_load(text), "x")
     assert spec.robots["R2"].robot.drive.motors[1].R_s0_ohm == 0.125
-    assert spec.robots["R1"].robot.drive.motors[1].R_s0_ohm == 0.2
+    assert spec.robots["R1"].robot.drive.motors[1].R_s0_ohm == 0.07134
 
 
 def test_yaml_floats_read_back_exactly():

@@ -19,8 +19,9 @@ s² = Σr²/(m − n) (the residuals' own scale, as ``scipy.optimize.curve_fit``
 does by default; s² = 1 when m <= n). A parameter is flagged as not
 identifiable when its column of J is zero (it changes no residual), when it
 lies in the null space of J (singular values below 1e-7 of the largest, after
-scaling the columns to unit norm) — no standard error is given then — or when
-its correlation with another exceeds ``correlation_limit`` (0.95).
+scaling the columns to unit norm) — no standard error is given then — when its
+standard error exceeds its range (max − min), or when its correlation with
+another exceeds ``correlation_limit`` (0.95).
 """
 
 from __future__ import annotations
@@ -248,6 +249,9 @@ def _statistics(keys, x0, x, u, lo, hi, J, r, settings):
         cov_u = s2 * np.linalg.pinv(Ju.T @ Ju)
         cov[np.ix_(ok, ok)] = cov_u * np.outer(span[ok], span[ok])  # x = lo + u·span
     std = np.sqrt(np.diag(cov))
+    for j in ok:
+        if std[j] > span[j]:  # the data leave it anywhere within its range
+            notes[j] = f"standard error {std[j]:.3g} exceeds its range {span[j]:.3g}"
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std, std)
     limit = settings.correlation_limit

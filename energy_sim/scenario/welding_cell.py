@@ -67,7 +67,7 @@ class WeldingCellScenario(StrictModel):
     clearance_m: float | None = 0.30  # minimum distance between robots at program poses
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
     robots: dict[str, CellRobotSpec]
-    #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
+    #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_motors``);
     #: not read otherwise
     definitions: dict[str, Any] = Field(default_factory=dict)
 
