@@ -248,7 +248,8 @@ def test_the_bundled_cell_meets_the_paper_calibration_acceptance(repo_root):
     assert len(setup.targets) == 39 and len(setup.parameters) == 21
     out = setup.model.evaluate(setup.x0)
     for t, model in zip(setup.targets, out.targets, strict=True):
-        s, what = t.spec, f"{s.quantity} {s.robot} {s.strategy} {s.T_b_s}" if (s := t.spec) else ""
+        s = t.spec
+        what = f"{s.quantity} {s.robot} {s.strategy} {s.T_b_s}: {model:.4g}"
         if s.quantity == "E_ref_kJ":
             assert abs(model - s.value) <= 0.05 * s.value, what
         elif s.quantity == "change_pct" and s.robot is None:
