@@ -164,7 +164,7 @@ def test_targets_and_logs_checked_against_the_base(tmp_path, capsys, program, ce
         capsys,
         _doc(
             cell,
-            [{"key": "robots.*.robot.drive.P_cab_W", "min": 100, "max": 600}],
+            [{"key": "robots.*.robot.drive.bus.C_dc_F", "min": 1e-3, "max": 1e-2}],
             targets=[{"quantity": "E_ref_kJ", "robot": "R9", "value": 50}],
         ),
     )
@@ -174,7 +174,7 @@ def test_targets_and_logs_checked_against_the_base(tmp_path, capsys, program, ce
         capsys,
         _doc(
             cell,
-            [{"key": "robots.*.robot.drive.P_cab_W", "min": 100, "max": 600}],
+            [{"key": "robots.*.robot.drive.bus.C_dc_F", "min": 1e-3, "max": 1e-2}],
             targets=[{"quantity": "E_ac_kJ", "value": 50}],
         ),
     )
@@ -187,7 +187,7 @@ def test_targets_and_logs_checked_against_the_base(tmp_path, capsys, program, ce
         capsys,
         _doc(
             cell,
-            [{"key": "robots.*.robot.drive.P_cab_W", "min": 100, "max": 600}],
+            [{"key": "robots.*.robot.drive.bus.C_dc_F", "min": 1e-3, "max": 1e-2}],
             targets=[{"quantity": "beta_opt", "robot": "R2", "T_b_s": 3, "value": 0.3}],
         ),
     )
@@ -201,7 +201,7 @@ def test_targets_and_logs_checked_against_the_base(tmp_path, capsys, program, ce
         capsys,
         _doc(
             cell,
-            [{"key": "robots.*.robot.drive.P_cab_W", "min": 100, "max": 600}],
+            [{"key": "robots.*.robot.drive.bus.C_dc_F", "min": 1e-3, "max": 1e-2}],
             measured=[{**log, "robot": "R1"}],
             targets=[],
         ),

@@ -63,8 +63,8 @@ BAD = [
     ("profiles", ["cycloidal", "cycloidal"], "profiles = ['cycloidal', 'cycloidal']: must list"),
     ("regenerative", "maybe", "regenerative = 'maybe': input should be a valid boolean"),
     ("reference.test_T.trapezoidal.x", 1, "reference.test_T.trapezoidal.x: unknown key; allowed"),
-    ("kind", "welding", "kind = 'welding': unknown; allowed kinds: cartesian_axis"),
-    ("kind", _DELETE, "kind missing; allowed kinds: cartesian_axis"),
+    ("kind", "welding", "kind = 'welding': unknown; allowed kinds: calibration, cartesian_axis"),
+    ("kind", _DELETE, "kind missing; allowed kinds: calibration, cartesian_axis"),
     ("name", "a b", "name = 'a b': string should match pattern"),
     ("model", "nowhere/scene.xml", "model = 'nowhere/scene.xml': MJCF file not found at"),
 ]
