@@ -260,3 +260,42 @@ def test_the_bundled_cell_meets_the_paper_calibration_acceptance(repo_root):
     tm = setup.model._setup.cell.timing
     assert [round(u, 2) for u in tm.usage] == [1.0, 0.48, 0.79, 0.91]
     assert [round(b, 2) for b in tm.beta_min] == [1.0, 0.08, 0.2, 0.38]
+
+
+def test_a_cell_robot_log_recovers_its_cabinet_and_friction(repo_root, tmp_path):
+    """R2's metered O3 period (50 Hz, 20 W noise) of a cell whose R2 draws 250 W in its
+    cabinet and has 30 % more A1 viscous friction than the bundled one."""
+    base = repo_root / "scenarios" / "welding_cell.yaml"
+    data = yaml.safe_load(base.read_text())
+    r2 = data["robots"]["R2"]["robot"]
+    r2["drive"]["P_cab_W"] = 250.0
+    r2["friction"]["K_v_Nm_s_per_rad"][0] *= 1.3
+    truth_kv = r2["friction"]["K_v_Nm_s_per_rad"][0]
+    truth = tmp_path / "truth.yaml"
+    _write(truth, data)
+    cell = build_cell(load_scenario(truth)).cell
+    run = cell.robots[1].period(1.0, 0.1, cell.timing)  # O3: beta 1, T_b = 0.1 s
+    t, P = meter_samples(run.trace.t, run.trace.steps_s, run.trace.P_ac, 50.0)
+    P += np.random.default_rng(5).normal(0.0, 20.0, len(P))
+    write_power_log(tmp_path / "r2_o3.csv", 3.0 + t, P)  # the meter started 3 s earlier
+    doc = {
+        "kind": "calibration",
+        "scenario": str(base),
+        "measured": [{"power_csv": "r2_o3.csv", "robot": "R2", "strategy": "O3", "t0_s": 3.0}],
+        "parameters": [
+            {"key": "robots.R2.robot.drive.P_cab_W", "min": 150.0, "max": 400.0},
+            {"key": "robots.R2.robot.friction.K_v_Nm_s_per_rad.0", "min": 100.0, "max": 3000.0},
+        ],
+    }
+    _write(tmp_path / "calib.yaml", doc)
+    result = build_calibration(load_scenario(tmp_path / "calib.yaml")).run()
+    cab, kv = result.fit.parameters
+    assert abs(cab.value - 250.0) <= 4 * cab.std and cab.std < 5.0
+    assert abs(kv.value - truth_kv) <= 4 * kv.std and kv.std < 0.05 * truth_kv
+    assert result.rms_W(result.after) == pytest.approx(20.0 / math.sqrt(10), rel=0.25)
+    assert result.after.logs[0].beta == 1.0
+    # only R2 changed: the other robots are the base's own objects (no rebuild)
+    assert (
+        result.setup.model._cell_at(result.setup.model.spec_at(result.fit.x)).robots[0]
+        is (result.setup.model._setup.cell.robots[0])
+    )
