@@ -17,6 +17,7 @@ a log needs β_opt; reference energies and O1-O3 use the fast period energy.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -72,14 +73,18 @@ class ScenarioModel:
         self.base = base
         self.data = data
         self.parameters = tuple(parameters)
-        self.logs = tuple(logs)
+        self.logs = tuple(logs)  #: set by build_calibration once the run's length is known
         self.targets = tuple(targets)
         self.source = source
         self.kind = base.spec.kind
         self._schema = schemas()[self.kind]
         self.evaluations = 0
-        self._setup = self._build_base()
         self._last: dict[str, Any] = {}
+
+    @functools.cached_property
+    def _setup(self):
+        """The base built once (MuJoCo), on first use."""
+        return self._build_base()
 
     @property
     def needs_study(self) -> bool:

@@ -201,6 +201,7 @@ def build_calibration(scenario: Scenario) -> CalibrationSetup:
     robots = list(base.spec.robots) if kind == "welding_cell" else []
     targets = tuple(_target(src, i, t, kind, robots) for i, t in enumerate(spec.targets))
     model = ScenarioModel(base, data, parameters, (), targets, src)
+    _check_bounds(src, model, parameters)  # before the base is built (MuJoCo)
     durations = model.run_duration_s()
     logs = tuple(
         _log(scenario, i, lg, kind, robots, durations, spec.fit.window_s)
@@ -217,7 +218,6 @@ def build_calibration(scenario: Scenario) -> CalibrationSetup:
         model,
         spec.fit,
     )
-    _check_bounds(src, setup)
     return setup
 
 
@@ -329,14 +329,14 @@ def _log(scenario: Scenario, i: int, lg, kind: str, robots, durations, window_s)
     return LogData(i, lg, path, log, k, strategy, edges, measured, float(sigma))
 
 
-def _check_bounds(src: str, setup: CalibrationSetup) -> None:
+def _check_bounds(src: str, model: ScenarioModel, parameters: tuple[Parameter, ...]) -> None:
     """Every parameter at its min and at its max (others at start) gives a valid scenario."""
-    x0 = setup.x0
-    for j, p in enumerate(setup.parameters):
+    x0 = np.array([p.start for p in parameters])
+    for j, p in enumerate(parameters):
         for bound in ("min", "max"):
             x = x0.copy()
             x[j] = getattr(p, bound)
-            problem = setup.model.problem_at(x)
+            problem = model.problem_at(x)
             if problem is not None:
                 raise ScenarioError(
                     f"{src}: parameters[{j}].{bound} = {float(x[j])!r}: the base scenario is "
