@@ -78,7 +78,8 @@ def synthetic(repo_root, tmp_path_factory):
             "kind": "calibration",
             "name": "fit_spot",
             "scenario": str(repo_root / "scenarios" / "kr210_spot_welding.yaml"),
-            "measured": [{"power_csv": "measured.csv"}],
+            # the meter stamps each interval at its start, as the log says: no shift to fit
+            "measured": [{"power_csv": "measured.csv", "align_s": 0.0}],
             "parameters": [{"key": k, "min": lo, "max": hi} for k, (_, lo, hi) in TRUTH.items()],
         },
     )
@@ -121,6 +122,31 @@ def test_synthetic_fit_reaches_the_noise_floor(synthetic):
     (log,) = res["logs"]
     assert log["windows"] == 200 and log["window_s"] == 0.2
     assert log["E_measured_kJ"] == pytest.approx(run.ledger.E_ac_J / 1e3, rel=2e-3)
+
+
+def test_a_log_with_an_unknown_clock_offset_is_aligned(synthetic, tmp_path):
+    """The same meter 13 ms late against the controller: the fitted time shift finds the
+    offset, and the values stay within 4 standard errors of the truth."""
+    from energy_sim.io.power_log import read_power_log
+
+    _, _, _, calib = synthetic
+
+    log = read_power_log(calib.parent / "measured.csv")
+    write_power_log(tmp_path / "late.csv", log.t + 0.013, log.P_ac)
+    doc = yaml.safe_load(calib.read_text())
+    doc["measured"] = [{"power_csv": str(tmp_path / "late.csv")}]  # align_s: 2 intervals
+    _write(tmp_path / "late.yaml", doc)
+    result = build_calibration(load_scenario(tmp_path / "late.yaml")).run()
+    shift = result.shift_fits[0]
+    assert shift.min == pytest.approx(-0.04) and shift.max == pytest.approx(0.04)
+    assert abs(shift.value - 0.013) <= 4 * shift.std and shift.std < 1e-3
+    for p in result.value_fits:
+        assert abs(p.value - TRUTH[p.key][0]) <= 4 * p.std, (p.key, p.value, p.std)
+    # the offset is worth fitting: without it the same log misses every value
+    doc["measured"][0]["align_s"] = 0.0
+    _write(tmp_path / "fixed.yaml", doc)
+    fixed = build_calibration(load_scenario(tmp_path / "fixed.yaml")).run()
+    assert fixed.rms_W(fixed.after) > 2 * result.rms_W(result.after)
 
 
 def test_calibrated_yaml_runs_and_gives_the_fitted_model(synthetic):
@@ -231,7 +257,7 @@ def test_cma_es_then_least_squares_recovers_the_truth_deterministically(syntheti
     res = runs[0].fit
     assert res.method == "cma" and res.evaluations <= 2 * 150 + 1 + 2 * 5
     assert "CMA-ES" in res.message and "least squares" in res.message
-    for p in res.parameters:
+    for p in runs[0].value_fits:
         truth = TRUTH[p.key][0]
         assert abs(p.value - truth) <= 4 * p.std, (p.key, p.value, truth, p.std)
         # the same minimum as least squares alone (to a tenth of a standard error)
@@ -289,13 +315,13 @@ def test_a_cell_robot_log_recovers_its_cabinet_and_friction(repo_root, tmp_path)
     }
     _write(tmp_path / "calib.yaml", doc)
     result = build_calibration(load_scenario(tmp_path / "calib.yaml")).run()
-    cab, kv = result.fit.parameters
+    cab, kv = result.value_fits
     assert abs(cab.value - 250.0) <= 4 * cab.std and cab.std < 5.0
     assert abs(kv.value - truth_kv) <= 4 * kv.std and kv.std < 0.05 * truth_kv
     assert result.rms_W(result.after) == pytest.approx(20.0 / math.sqrt(10), rel=0.25)
     assert result.after.logs[0].beta == 1.0
     # only R2 changed: the other robots are the base's own objects (no rebuild)
     assert (
-        result.setup.model._cell_at(result.setup.model.spec_at(result.fit.x)).robots[0]
+        result.setup.model._cell_at(result.setup.model.spec_at(result.values)).robots[0]
         is (result.setup.model._setup.cell.robots[0])
     )

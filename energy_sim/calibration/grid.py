@@ -9,12 +9,19 @@ compare without resampling noise:
 
 * the simulated trace is piecewise constant (row j holds over [t_j, t_j + Δt_j),
   the drive chain's rectangle rule), so its window mean is exact;
-* the measured log is read the same way: each sample holds until the next
-  (the last for the median interval) — exact for a meter that logs the mean
-  power of each interval stamped at its start, and for the trace files this
-  package writes; for instantaneous readings the error is of the order of one
-  sample interval's change, small against windows of several samples. A log
-  may start up to one sample interval late (its first value is held back).
+* a measured log is read as its meter produced it (``samples``): ``mean`` —
+  each sample is the mean power up to the next (an averaging meter; also the
+  trace files this package writes), held until the next; ``instant`` — each
+  sample is the power at its stamp, linear in between, and the model is then
+  sampled at the same stamps and read the same way. A log may start up to one
+  sample interval late (its first value is held back).
+
+Meters stamp their samples at the start, the middle or the end of an interval,
+and their clocks are not the controller's: a shift of half an interval moves
+steep power edges (kW per 0.1 s) enough to bias a fit. The calibration
+therefore fits each log's time shift within ``align_s`` (see
+:mod:`energy_sim.calibration.setup`); :func:`model_means` places the model
+``shift_s`` later than the windows.
 
 The window mean is also what a meter's averaging interval reports, and window
 means of noisy samples have the noise divided by √(samples per window).
@@ -60,21 +67,70 @@ def trace_means(t: ArrayLike, dt: ArrayLike, P: ArrayLike, edges: ArrayLike) -> 
     return np.diff(E) / np.diff(x)
 
 
-def log_means(log: PowerLog, t0_s: float, edges: ArrayLike) -> Array:
-    """Window means [W] of a measured log (each sample held until the next), shape (K,).
+def log_means(log: PowerLog, t0_s: float, edges: ArrayLike, samples: str = "mean") -> Array:
+    """Window means [W] of a measured log, shape (K,).
 
-    The windows are ``t0_s + edges`` in the log's time. The last sample holds
-    for the median interval; the log must cover the windows to within one
-    sample interval (:func:`check_coverage`), the first value held back to the
-    run's start if needed.
+    The windows are ``t0_s + edges`` in the log's time; the log must cover them
+    to within one sample interval (:func:`check_coverage`). ``samples``:
+
+    * ``"mean"`` — each sample is the mean power up to the next one (an
+      averaging meter): held until the next, the last for the median interval;
+    * ``"instant"`` — each sample is the power at its stamp: linear between
+      samples, the end values held to the run's ends.
     """
     x = t0_s + np.asarray(edges, dtype=float)
     check_coverage(log, float(x[0]), float(x[-1]))
     t, P = log.t, log.P_ac
     if x[0] < t[0]:  # hold the first value back to the run's start
         t, P = np.append(x[0], t), np.append(P[0], P)
+    if samples == "instant":
+        return _linear_means(t, P, x)
     steps = np.append(np.diff(t), max(log.interval_s, x[-1] - t[-1]))
     return trace_means(t, steps, P, x - t[0])
+
+
+def _linear_means(t: Array, P: Array, x: Array) -> Array:
+    """Window means over the edges ``x`` of the linear interpolant of (t, P), ends held."""
+    if x[-1] > t[-1]:
+        t, P = np.append(t, x[-1]), np.append(P, P[-1])
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(t))])
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
+    h = x - t[i]
+    slope = (P[i + 1] - P[i]) / (t[i + 1] - t[i])
+    E = cum[i] + h * P[i] + 0.5 * slope * h * h  # exact integral of the interpolant
+    return np.diff(E) / np.diff(x)
+
+
+def model_means(
+    t: ArrayLike,
+    dt: ArrayLike,
+    P: ArrayLike,
+    edges: ArrayLike,
+    shift_s: float = 0.0,
+    samples: str = "mean",
+    stamps: ArrayLike | None = None,
+) -> Array:
+    """Window means [W] of a simulated trace as a log of kind ``samples`` shows them.
+
+    The run (rows [t_j, t_j + Δt_j), from its start) is placed ``shift_s`` later
+    than the windows ``edges``; its first and last rows are held beyond its
+    ends. ``"mean"``: the trace's exact window means (what an averaging meter
+    integrates). ``"instant"``: the trace's values at the log's ``stamps``
+    (relative to the run's start), read linearly like the log itself.
+    """
+    t = np.asarray(t, dtype=float)
+    steps = np.broadcast_to(np.asarray(dt, dtype=float), t.shape)
+    P = np.asarray(P, dtype=float)
+    x = np.asarray(edges, dtype=float)
+    if samples != "instant":
+        return trace_means(t, steps, P, x - shift_s)
+    s = np.asarray(stamps, dtype=float) - shift_s
+    nodes = np.append(t, t[-1] + steps[-1]) - t[0]
+    values = P[np.clip(np.searchsorted(nodes, s, side="right") - 1, 0, len(P) - 1)]
+    st = np.asarray(stamps, dtype=float)
+    if x[0] < st[0]:
+        st, values = np.append(x[0], st), np.append(values[0], values)
+    return _linear_means(st, values, x)
 
 
 def check_coverage(log: PowerLog, start_s: float, end_s: float) -> None:

@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from energy_sim.calibration.grid import trace_means
 from energy_sim.cell.timing import STRATEGIES
 from energy_sim.exceptions import EnergySimError, ScenarioError
 from energy_sim.scenario import Scenario
@@ -51,7 +50,7 @@ class SimulatedLog(NamedTuple):
 class Outputs(NamedTuple):
     """What one evaluation gives: per log the window means [W], per target its value."""
 
-    log_means: tuple[Array, ...]  #: (K_l,) per log, on the log's windows
+    log_means: tuple[Array, ...]  #: (K_l,) per log on its windows (set by the setup)
     logs: tuple[SimulatedLog, ...]  #: the simulated runs of the logs
     targets: Array  #: (n_targets,) in each target's unit
 
@@ -170,8 +169,7 @@ class ScenarioModel:
                 values.append(run.ledger.E_ac_J / 1e3)
             else:  # mean_P_W
                 values.append(run.ledger.E_ac_J / tr.duration_s)
-        means = tuple(trace_means(sim.t, sim.dt, sim.P_ac, log.edges) for log in self.logs)
-        return Outputs(means, tuple(sim for _ in self.logs), np.array(values, dtype=float))
+        return Outputs((), tuple(sim for _ in self.logs), np.array(values, dtype=float))
 
     def _cell_at(self, spec):
         from energy_sim.cell.period import Cell, CellRobot
@@ -240,15 +238,12 @@ class ScenarioModel:
                 values.append(100.0 * (total(k, s) - ref) / ref)
             else:  # beta_opt
                 values.append(study.robots[k].beta_opt[t.spec.T_b_s].beta)
-        sims, means = [], []
+        sims = []
         for log in self.logs:
             beta = log.spec.beta if log.spec.beta is not None else beta_of(log.robot, log.strategy)
-            run = cell.robots[log.robot].period(beta, T_B[log.strategy], tm)
-            tr = run.trace
-            sim = SimulatedLog(tr.t, tr.steps_s, tr.P_ac, float(beta))
-            sims.append(sim)
-            means.append(trace_means(sim.t, sim.dt, sim.P_ac, log.edges))
-        return Outputs(tuple(means), tuple(sims), np.array(values, dtype=float))
+            tr = cell.robots[log.robot].period(beta, T_B[log.strategy], tm).trace
+            sims.append(SimulatedLog(tr.t, tr.steps_s, tr.P_ac, float(beta)))
+        return Outputs((), tuple(sims), np.array(values, dtype=float))
 
     def run_duration_s(self) -> dict[int | None, float]:
         """The simulated run's duration [s] per robot index (None: the robot program)."""

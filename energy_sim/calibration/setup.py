@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from energy_sim.calibration.fit import FitResult, fit
-from energy_sim.calibration.grid import log_means, window_edges
-from energy_sim.calibration.model import OPTIMISED, Outputs, ScenarioModel
+from energy_sim.calibration.fit import FitResult, ParameterFit, fit
+from energy_sim.calibration.grid import log_means, model_means, window_edges
+from energy_sim.calibration.model import OPTIMISED, Outputs, ScenarioModel, SimulatedLog
 from energy_sim.exceptions import DataError, ScenarioError
 from energy_sim.io.power_log import PowerLog, read_power_log
 from energy_sim.scenario import Scenario, load_scenario
@@ -40,6 +40,9 @@ DEFAULT_SIGMA: dict[str, tuple[str, float]] = {
 }
 #: Default uncertainty of a log's window mean: this share of the log's mean power.
 LOG_SIGMA_SHARE = 0.01
+#: Default half-width of a log's fitted time shift, in its sample intervals: covers a
+#: stamp at the start, middle or end of an averaging interval, or an instant reading.
+ALIGN_INTERVALS = 2.0
 
 
 @dataclass(frozen=True)
@@ -66,10 +69,16 @@ class LogData:
     edges: np.ndarray  #: window edges [s] from the run's start, (K + 1,)
     measured: np.ndarray  #: measured window means [W], (K,)
     sigma_W: float
+    align_s: float  #: the time shift is fitted within ±align_s [s] (0: not fitted)
 
     @property
     def widths(self) -> np.ndarray:
         return np.diff(self.edges)
+
+    def model_means(self, sim: SimulatedLog, shift_s: float) -> np.ndarray:
+        """The simulated run's window means [W] as this log shows them, run ``shift_s`` later."""
+        stamps = self.log.t - self.spec.t0_s
+        return model_means(sim.t, sim.dt, sim.P_ac, self.edges, shift_s, self.spec.samples, stamps)
 
 
 @dataclass(frozen=True)
@@ -96,6 +105,22 @@ class CalibrationResult:
     before: Outputs
     after: Outputs
     data_after: dict[str, Any]  #: the base scenario's data with the fitted values
+
+    @property
+    def values(self) -> np.ndarray:
+        """The fitted values of the keys (without the logs' time shifts)."""
+        return self.fit.x[: len(self.setup.parameters)]
+
+    @property
+    def value_fits(self) -> tuple[ParameterFit, ...]:
+        """The keys' results (the logs' time shifts are in :attr:`shift_fits`)."""
+        return self.fit.parameters[: len(self.setup.parameters)]
+
+    @property
+    def shift_fits(self) -> dict[int, ParameterFit]:
+        """{log index: its fitted time shift [s]} for the logs with ``align_s`` > 0."""
+        fits = self.fit.parameters[len(self.setup.parameters) :]
+        return dict(zip(self.setup.aligned, fits, strict=True))
 
     def rms_W(self, outputs: Outputs) -> float | None:
         """Duration-weighted RMS of (model − measured) window means over all logs [W]."""
@@ -133,9 +158,49 @@ class CalibrationSetup:
     model: ScenarioModel
     settings: Any = field(repr=False)  #: FitSpec
 
+    _cache: dict = field(default_factory=dict, repr=False)
+
     @property
     def x0(self) -> np.ndarray:
+        """The start values of the keys."""
         return np.array([p.start for p in self.parameters])
+
+    @property
+    def aligned(self) -> tuple[int, ...]:
+        """Indices of the logs whose time shift is fitted."""
+        return tuple(i for i, lg in enumerate(self.logs) if lg.align_s > 0)
+
+    def vector(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """The fit's start, min, max and names: the keys, then the aligned logs' shifts [s]."""
+        a = [self.logs[i].align_s for i in self.aligned]
+        start = np.concatenate([self.x0, np.zeros(len(a))])
+        lo = np.concatenate([[p.min for p in self.parameters], -np.array(a)])
+        hi = np.concatenate([[p.max for p in self.parameters], np.array(a)])
+        names = [p.key for p in self.parameters] + [
+            f"measured[{i}].time_shift_s" for i in self.aligned
+        ]
+        return start, lo, hi, names
+
+    def outputs_at(self, v: np.ndarray) -> Outputs:
+        """The model at the fit vector ``v`` (values, then shifts): targets and log means.
+
+        The model runs once per set of values; a change of the shifts alone
+        only moves the simulated runs against the logs' windows.
+        """
+        n = len(self.parameters)
+        x = np.asarray(v[:n], dtype=float)
+        key = x.tobytes()
+        out = self._cache.get(key)
+        if out is None:
+            out = self.model.evaluate(x)
+            self._cache.clear()
+            self._cache[key] = out
+        shifts = dict(zip(self.aligned, np.asarray(v[n:], dtype=float), strict=True))
+        means = tuple(
+            lg.model_means(sim, float(shifts.get(i, 0.0)))
+            for i, (lg, sim) in enumerate(zip(self.logs, out.logs, strict=True))
+        )
+        return out._replace(log_means=means)
 
     def residuals(self, outputs: Outputs) -> np.ndarray:
         """Weighted, normalised residuals: (model − data)·weight/σ, logs first, then targets.
@@ -152,18 +217,20 @@ class CalibrationSetup:
 
     def run(self, progress: Callable[[str], None] | None = None) -> CalibrationResult:
         """Fit the parameters; the model before (at the starts) and after (fitted)."""
-        before = self.model.evaluate(self.x0)
+        start, lo, hi, names = self.vector()
+        before = self.outputs_at(start)
         result = fit(
-            lambda x: self.residuals(self.model.evaluate(x)),
-            np.array([p.min for p in self.parameters]),
-            np.array([p.max for p in self.parameters]),
-            self.x0,
+            lambda v: self.residuals(self.outputs_at(v)),
+            lo,
+            hi,
+            start,
             self.settings,
-            [p.key for p in self.parameters],
+            names,
             progress,
         )
-        after = self.model.evaluate(result.x)
-        return CalibrationResult(self, result, before, after, self.model.data_at(result.x))
+        after = self.outputs_at(result.x)
+        n = len(self.parameters)
+        return CalibrationResult(self, result, before, after, self.model.data_at(result.x[:n]))
 
 
 def build_calibration(scenario: Scenario) -> CalibrationSetup:
@@ -319,14 +386,15 @@ def _log(scenario: Scenario, i: int, lg, kind: str, robots, durations, window_s)
                 f"fit.window_s = {window_s!r} s is shorter than the log's sample interval "
                 f"{log.interval_s:.4g} s"
             )
-        measured = log_means(log, lg.t0_s, edges)
+        measured = log_means(log, lg.t0_s, edges, lg.samples)
     except DataError as exc:
         raise ScenarioError(f"{where}.power_csv = {lg.power_csv!r}: {exc}") from None
     sigma = lg.sigma_W
     if sigma is None:
         mean = float(np.sum(np.diff(edges) * measured) / edges[-1])
         sigma = max(LOG_SIGMA_SHARE * abs(mean), 1e-3)
-    return LogData(i, lg, path, log, k, strategy, edges, measured, float(sigma))
+    align = ALIGN_INTERVALS * log.interval_s if lg.align_s is None else float(lg.align_s)
+    return LogData(i, lg, path, log, k, strategy, edges, measured, float(sigma), align)
 
 
 def _check_bounds(src: str, model: ScenarioModel, parameters: tuple[Parameter, ...]) -> None:

@@ -53,8 +53,9 @@ def results_dict(result: CalibrationResult, name: str) -> dict[str, Any]:
             "correlated_with": list(p.correlated_with),
             "note": p.note,
         }
-        for p in f.parameters
+        for p in result.value_fits
     }
+    shifts = result.shift_fits
     targets = []
     for t, before, after in zip(
         setup.targets, result.before.targets, result.after.targets, strict=True
@@ -89,9 +90,21 @@ def results_dict(result: CalibrationResult, name: str) -> dict[str, Any]:
                 "E_measured_kJ": float(np.sum(lg.widths * lg.measured)) / 1e3,
                 "rms_W": {"before": rb, "after": ra},
                 "energy_error_pct": {"before": eb, "after": ea},
+                "samples": lg.spec.samples,
+                "time_shift_s": (
+                    {
+                        "value": shifts[k].value,
+                        "std": shifts[k].std,
+                        "min": shifts[k].min,
+                        "max": shifts[k].max,
+                        "at_bound": shifts[k].at_bound,
+                    }
+                    if k in shifts
+                    else None
+                ),
             }
         )
-    keys = [p.key for p in f.parameters]
+    keys = [p.key for p in f.parameters]  # the keys, then the logs' time shifts
     corr = [[_finite(x) for x in row] for row in f.correlation.tolist()]
     return {
         "scenario": name,
@@ -140,7 +153,7 @@ def format_report(result: CalibrationResult) -> str:
         "",
         f"{'parameter':<44} {'initial':>11} {'fitted':>11} {'std':>10} {'min':>9} {'max':>9}",
     ]
-    for p in f.parameters:
+    for p in result.value_fits:
         std = f"{p.std:.4g}" if p.std is not None else "-"
         flag = " at bound" if p.at_bound else ""
         lines.append(
@@ -164,8 +177,14 @@ def format_report(result: CalibrationResult) -> str:
             r0, e0 = _log_stats(lg, result.before.log_means[k])
             r1, e1 = _log_stats(lg, result.after.log_means[k])
             who = f" {lg.spec.robot} {lg.strategy}" if lg.strategy else ""
+            sh = result.shift_fits.get(k)
+            shift = ""
+            if sh is not None:
+                std = f" +- {1e3 * sh.std:.1f}" if sh.std is not None else ""
+                shift = f", time shift {1e3 * sh.value:+.1f}{std} ms"
             lines.append(
                 f"  {lg.spec.power_csv}{who}: {r0:.1f} -> {r1:.1f} W, {e0:+.2f} -> {e1:+.2f} %"
+                f"{shift}"
             )
     if setup.targets:
         lines += [
@@ -185,7 +204,7 @@ def calibrated_yaml(result: CalibrationResult) -> str:
     setup = result.setup
     edits = {
         path: float(value)
-        for p, value in zip(setup.parameters, result.fit.x, strict=True)
+        for p, value in zip(setup.parameters, result.values, strict=True)
         for path in p.paths
     }
     header = (

@@ -40,6 +40,10 @@ class MeasuredLogSpec(StrictModel):
     strategy: Strategy | None = None  #: welding cell: the strategy the cell ran (O1-O6)
     beta: float | None = None  #: welding cell O4-O6: the override the cell ran (default β_opt)
     t0_s: float = 0.0  #: time in the log [s] at which the program (or the period) starts
+    #: what a sample holds: the mean power up to the next sample, or the power at its stamp
+    samples: Literal["mean", "instant"] = "mean"
+    #: the log's time shift is fitted within ±align_s [s]; default two sample intervals, 0: off
+    align_s: float | None = Field(default=None, ge=0, le=60.0)
     sigma_W: float | None = None  #: uncertainty of one window mean [W]; default 1 % of mean P
     weight: float = Field(default=1.0, ge=0)
 
