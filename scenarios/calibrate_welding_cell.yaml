@@ -2,9 +2,9 @@
 # `python -m energy_sim.run scenarios/calibrate_welding_cell.yaml` fits the values
 # below to the paper's numbers and writes calibrated.yaml (the cell with the fitted
 # values written in, comments and anchors kept), results.json, report.txt and
-# targets.png. The bundled welding_cell.yaml holds the result of this fit (started
-# from the earlier hand calibration), so a run from it converges at once and shows
-# the residual table of docs/calibration.md.
+# targets.png. The bundled welding_cell.yaml holds the result of this fit (found from
+# the earlier hand calibration with least squares, then method: cma, docs/calibration.md),
+# so a run from it converges at once and shows the residual table of that page.
 #
 # Ranges (physically plausible, docs/calibration.md):
 # * A1 friction per robot: the units' gearboxes differ, and A1 carries what each
@@ -14,9 +14,10 @@
 # * A2/A3 friction shared by the four robots (one robot type), same kind of range.
 # * Cabinet power per robot 200-300 W: the six measured KUKA cabinets of the Skoda
 #   cell draw 218-278 W (docs/kr210_parameters.md §5a).
-# * Drive set shared: brake coils 5-40 W per motor, windings of A2/A3/A5 down to a
-#   quarter of the estimates (and up to what the rated efficiency allows), the
-#   inverters' current-squared share k_igbt 0.2-1, DC-link capacitance 1-10 mF.
+# * Drive set shared: brake coils 5-40 W per motor, windings of A2/A3/A5 from a
+#   quarter (A2, A3) or a fifteenth (A5) of the estimates up to what the rated
+#   efficiency allows, the inverters' current-squared share k_igbt 0.2-1,
+#   DC-link capacitance 1-10 mF.
 # The timing (usage, beta_min of Table II) is not fitted: programs and limits stay.
 kind: calibration
 name: calibrate_welding_cell

@@ -32,13 +32,13 @@
 #   fitted to Table III (reference energies, O2-O6 changes) and Table II (beta_opt)
 #   by scenarios/calibrate_welding_cell.yaml (bounded least squares, plausible
 #   ranges; docs/calibration.md has the ranges, the result and the residuals).
-#   Reached: reference energies within 1.7 % per robot, the cell's O2-O6 changes
-#   within 0.9 points, beta_opt of R2/R3/R4 within 2 points. Not reached: R4's
-#   O4-O6 (about 2 points short), see docs/calibration.md. The timing (usage,
-#   beta_min) is unchanged. Cabinet powers 203-282 W bracket the Skoda
-#   measurements (218-278 W, docs/kr210_parameters.md §5a, MEAS).
-# * Regeneration: the 4.5 mF bus holds only ~100 J between U_off and U_on, so
-#   most braking energy of the heavy handling robots goes to the brake chopper.
+#   Reached: reference energies within 0.7 % per robot, the cell's O2-O6 changes
+#   within 0.4 points, beta_opt of R2/R3/R4 within 1.2 points. Not reached: R4's
+#   O4-O6 (1.1-1.4 points short), see docs/calibration.md. The timing (usage,
+#   beta_min) is unchanged. Cabinet powers 200-244 W (Skoda measurements:
+#   218-278 W, docs/kr210_parameters.md §5a, MEAS).
+# * Regeneration: the 9.8 mF bus holds ~220 J between U_off and U_on, so most
+#   braking energy of the heavy handling robots still goes to the brake chopper.
 kind: welding_cell
 name: welding_cell
 description: Meike et al. 2014 four-robot spot-welding / handling cell, Tables II-III
@@ -59,23 +59,23 @@ definitions:                  # YAML anchors used below (not read otherwise)
   # The drive set shared by the four robots (estimates; values marked "fit" come from
   # scenarios/calibrate_welding_cell.yaml, docs/calibration.md): larger motors than the
   # generic KR210-class guesses (rated 30 N m on A1-A2, k_t 3 N m/A), brake coils of
-  # 7.5 W (fit), windings of A2/A3/A5 (fit) that make holding at HOME cost what Table
+  # 9.9 W (fit), windings of A2/A3/A5 (fit) that make holding at HOME cost what Table
   # III's O2/O3 columns imply.
   cell_motors: &cell_motors
-    - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.20, P_brake_W: 7.467}
-    - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.07134, P_brake_W: 7.467}
-    - {tau_N_Nm: 25.0, n_N_rpm: 3000.0, I_N_A: 8.3, eta_N: 0.95, R_s0_ohm: 0.1113, P_brake_W: 7.467}
-    - {tau_N_Nm: 6.0, n_N_rpm: 3000.0, I_N_A: 4.0, eta_N: 0.90, R_s0_ohm: 1.0, P_brake_W: 7.467}
-    - {tau_N_Nm: 4.0, n_N_rpm: 3000.0, I_N_A: 3.0, eta_N: 0.88, R_s0_ohm: 0.6088, P_brake_W: 7.467}
-    - {tau_N_Nm: 3.0, n_N_rpm: 3000.0, I_N_A: 2.5, eta_N: 0.86, R_s0_ohm: 2.0, P_brake_W: 7.467}
+    - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.20, P_brake_W: 9.923}
+    - {tau_N_Nm: 30.0, n_N_rpm: 3000.0, I_N_A: 10.0, eta_N: 0.95, R_s0_ohm: 0.05388, P_brake_W: 9.923}
+    - {tau_N_Nm: 25.0, n_N_rpm: 3000.0, I_N_A: 8.3, eta_N: 0.95, R_s0_ohm: 0.05184, P_brake_W: 9.923}
+    - {tau_N_Nm: 6.0, n_N_rpm: 3000.0, I_N_A: 4.0, eta_N: 0.90, R_s0_ohm: 1.0, P_brake_W: 9.923}
+    - {tau_N_Nm: 4.0, n_N_rpm: 3000.0, I_N_A: 3.0, eta_N: 0.88, R_s0_ohm: 0.1041, P_brake_W: 9.923}
+    - {tau_N_Nm: 3.0, n_N_rpm: 3000.0, I_N_A: 2.5, eta_N: 0.86, R_s0_ohm: 2.0, P_brake_W: 9.923}
   cell_inverters: &cell_inverters   # P_loss_N = (1/0.99 - 1) * P_mel_N, I_N as the motor's
-    - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.972}
-    - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.972}
-    - {P_loss_N_W: 83.5, I_N_A: 8.3, k_igbt: 0.972}
-    - {P_loss_N_W: 21.2, I_N_A: 4.0, k_igbt: 0.972}
-    - {P_loss_N_W: 14.4, I_N_A: 3.0, k_igbt: 0.972}
-    - {P_loss_N_W: 11.0, I_N_A: 2.5, k_igbt: 0.972}
-  cell_bus: &cell_bus {C_dc_F: 4.544e-3}   # DC-link capacitance (fit; other bus values default)
+    - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.7895}
+    - {P_loss_N_W: 100.2, I_N_A: 10.0, k_igbt: 0.7895}
+    - {P_loss_N_W: 83.5, I_N_A: 8.3, k_igbt: 0.7895}
+    - {P_loss_N_W: 21.2, I_N_A: 4.0, k_igbt: 0.7895}
+    - {P_loss_N_W: 14.4, I_N_A: 3.0, k_igbt: 0.7895}
+    - {P_loss_N_W: 11.0, I_N_A: 2.5, k_igbt: 0.7895}
+  cell_bus: &cell_bus {C_dc_F: 9.830e-3}   # DC-link capacitance (fit; other bus values default)
 
 robots:
   R1:   # spot welding, leading robot
@@ -83,10 +83,10 @@ robots:
     base_yaw_deg: -90.0
     robot:
       payload: {mass_kg: 154.0, com_m: [0.0, 0.0, 0.24]}
-      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 281.7}
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 244.2}
       friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
-        K_c_Nm: [223.2, 22.84, 120.0, 40.0, 30.0, 15.0]
-        K_v_Nm_s_per_rad: [1372.0, 1280.0, 780.2, 40.0, 30.0, 10.0]
+        K_c_Nm: [150.2, 20.03, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1955.0, 729.8, 721.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]
@@ -146,10 +146,10 @@ robots:
     base_yaw_deg: -90.0
     robot:
       payload: {mass_kg: 210.0, com_m: [0.0, 0.0, 0.24], inertia_kg_m2: [5.607, 8.407, 5.95]}
-      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 203.3}
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 236.9}
       friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
-        K_c_Nm: [24.75, 22.84, 120.0, 40.0, 30.0, 15.0]
-        K_v_Nm_s_per_rad: [1335.0, 1280.0, 780.2, 40.0, 30.0, 10.0]
+        K_c_Nm: [151.2, 20.03, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1459.0, 729.8, 721.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]
@@ -181,10 +181,10 @@ robots:
     base_yaw_deg: 90.0
     robot:
       payload: {mass_kg: 154.0, com_m: [0.0, 0.0, 0.24]}
-      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 204.1}
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 212.6}
       friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
-        K_c_Nm: [26.14, 22.84, 120.0, 40.0, 30.0, 15.0]
-        K_v_Nm_s_per_rad: [1168.0, 1280.0, 780.2, 40.0, 30.0, 10.0]
+        K_c_Nm: [155.5, 20.03, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1190.0, 729.8, 721.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]
@@ -232,10 +232,10 @@ robots:
     base_yaw_deg: 90.0
     robot:
       payload: {mass_kg: 210.0, com_m: [0.0, 0.0, 0.24], inertia_kg_m2: [5.607, 8.407, 5.95]}
-      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 203.0}
+      drive: {motors: *cell_motors, inverters: *cell_inverters, bus: *cell_bus, P_cab_W: 200.4}
       friction:   # Meike (7); A1 per robot, A2/A3 shared (fit); A4-A6 the KR210 guesses
-        K_c_Nm: [29.92, 22.84, 120.0, 40.0, 30.0, 15.0]
-        K_v_Nm_s_per_rad: [735.6, 1280.0, 780.2, 40.0, 30.0, 10.0]
+        K_c_Nm: [20.44, 20.03, 120.0, 40.0, 30.0, 15.0]
+        K_v_Nm_s_per_rad: [1069.0, 729.8, 721.2, 40.0, 30.0, 10.0]
     program:
       poses_deg:
         home: [0.0, -90.0, 90.0, 0.0, 0.0, 0.0]

@@ -222,7 +222,8 @@ def test_cell_target_fit_with_a_shared_key_keeps_comments_and_anchors(repo_root,
     assert main([str(calib), "--out", str(out), "--quiet"]) == 0
     res = json.loads((out / "results.json").read_text())
     p = res["parameters"][key]
-    assert p["initial"] == 7.467 and p["value"] > 7.467
+    coil = load_scenario(base).spec.robots["R1"].robot.drive.motors[0].P_brake_W
+    assert p["initial"] == coil and p["value"] > coil
     t_E, t_change = res["targets"]
     assert t_E["model_before"] == pytest.approx(E0, rel=1e-12)
     assert t_E["model_after"] == pytest.approx(t_E["value"], rel=1e-7)
@@ -236,7 +237,7 @@ def test_cell_target_fit_with_a_shared_key_keeps_comments_and_anchors(repo_root,
     changed = [
         (a, b) for a, b in zip(source.splitlines(), text.splitlines(), strict=True) if a != b
     ]
-    assert len(changed) == 1 and "P_brake_W: 7.467" in changed[0][0]
+    assert len(changed) == 1 and f"P_brake_W: {coil}" in changed[0][0]
     study = build_cell(load_scenario(out / "calibrated.yaml")).run()
     assert sum(r.runs["O1"].E_J for r in study.robots) / 1e3 == pytest.approx(
         t_E["model_after"], rel=1e-12
@@ -266,8 +267,9 @@ def test_cma_es_then_least_squares_recovers_the_truth_deterministically(syntheti
 
 def test_the_bundled_cell_meets_the_paper_calibration_acceptance(repo_root):
     """scenarios/calibrate_welding_cell.yaml at its start (= the bundled cell): reference
-    energies within 5 % of Table III per robot and cell, the cell's O2-O6 changes within
-    1.5 points, Table II's interior beta_opt within 3 points (docs/calibration.md)."""
+    energies within 1 % of Table III per robot and cell (acceptance: 5 %), the cell's O2-O6
+    changes within 0.5 points (acceptance: 1.5), Table II's beta_opt within 1.5 points
+    (docs/calibration.md, "Result and residuals")."""
     setup = build_calibration(
         load_scenario(repo_root / "scenarios" / "calibrate_welding_cell.yaml")
     )
@@ -277,11 +279,11 @@ def test_the_bundled_cell_meets_the_paper_calibration_acceptance(repo_root):
         s = t.spec
         what = f"{s.quantity} {s.robot} {s.strategy} {s.T_b_s}: {model:.4g}"
         if s.quantity == "E_ref_kJ":
-            assert abs(model - s.value) <= 0.05 * s.value, what
+            assert abs(model - s.value) <= 0.01 * s.value, what
         elif s.quantity == "change_pct" and s.robot is None:
-            assert abs(model - s.value) <= 1.5, what
+            assert abs(model - s.value) <= 0.5, what
         elif s.quantity == "beta_opt":
-            assert abs(model - s.value) <= 0.03, what
+            assert abs(model - s.value) <= 0.015, what
     # the timing is not part of the fit: Table II's usage and beta_min stay
     tm = setup.model._setup.cell.timing
     assert [round(u, 2) for u in tm.usage] == [1.0, 0.48, 0.79, 0.91]

@@ -53,7 +53,8 @@ def test_wildcards_expand_over_robots_and_items(cell):
     assert [p[1] for p in paths] == ["R1", "R2", "R3", "R4"]
     paths = expand_key(spec, "robots.R2.robot.drive.motors.*.P_brake_W")
     assert [p[5] for p in paths] == [0, 1, 2, 3, 4, 5]
-    assert [value_at(spec, p) for p in paths] == [7.467] * 6
+    coils = [m.P_brake_W for m in spec.robots["R2"].robot.drive.motors]
+    assert [value_at(spec, p) for p in paths] == coils
 
 
 @pytest.mark.parametrize(
@@ -131,7 +132,8 @@ def test_render_in_place_keeps_comments_and_anchors(cell):
     assert all(r.robot.drive.motors[1].R_s0_ohm == 0.125 for r in spec.robots.values())
     assert all(r.robot.drive.motors[0].R_s0_ohm == 0.2 for r in spec.robots.values())
     changed = [a for a, b in zip(source.splitlines(), text.splitlines(), strict=True) if a != b]
-    assert len(changed) == 1 and "R_s0_ohm: 0.07134" in changed[0]
+    a2 = load_scenario(cell).spec.robots["R1"].robot.drive.motors[1].R_s0_ohm
+    assert len(changed) == 1 and f"R_s0_ohm: {a2}" in changed[0]
 
 
 def test_render_expands_when_an_anchor_would_change_other_robots(cell):
@@ -144,7 +146,10 @@ def test_render_expands_when_an_anchor_would_change_other_robots(cell):
     assert "&cell_motors" not in text and yaml.safe_load(text) == data
     spec = validate(WeldingCellScenario, yaml.safe_load(text), "x")
     assert spec.robots["R2"].robot.drive.motors[1].R_s0_ohm == 0.125
-    assert spec.robots["R1"].robot.drive.motors[1].R_s0_ohm == 0.07134
+    base = load_scenario(cell).spec
+    assert spec.robots["R1"].robot.drive.motors[1].R_s0_ohm == (
+        base.robots["R1"].robot.drive.motors[1].R_s0_ohm
+    )
 
 
 def test_yaml_floats_read_back_exactly():
