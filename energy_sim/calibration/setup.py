@@ -239,6 +239,14 @@ def build_calibration(scenario: Scenario) -> CalibrationSetup:
     if spec.kind != "calibration":
         raise ScenarioError(f"{scenario.path}: kind = {spec.kind!r}: needs kind 'calibration'")
     src = str(scenario.path)
+    if spec.fit.method == "cma":
+        try:
+            import cma  # noqa: F401
+        except ImportError:
+            raise ScenarioError(
+                f"{src}: fit.method = 'cma': needs the optional package cma "
+                "(pip install 'energy_sim[calibration]'), or use method: least_squares"
+            ) from None
     base_path = scenario.resolve(spec.scenario)
     if base_path == scenario.path:
         raise ScenarioError(f"{src}: scenario = {spec.scenario!r}: names the calibration itself")
