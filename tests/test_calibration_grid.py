@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from energy_sim.calibration.grid import log_means, meter_samples, trace_means, window_edges
+from energy_sim.calibration.grid import (
+    log_means,
+    meter_samples,
+    model_means,
+    trace_means,
+    window_edges,
+)
 from energy_sim.exceptions import DataError
 from energy_sim.io.power_log import PowerLog
 
@@ -57,3 +63,23 @@ def test_meter_samples_of_a_trace_give_back_its_window_means():
     log = PowerLog(t_log, P_log)
     edges = window_edges(3.0, 0.2)
     assert log_means(log, 0.0, edges) == pytest.approx(trace_means(t, 1e-3, P, edges), rel=1e-9)
+
+
+def test_instant_readings_of_the_model_match_an_instant_log_of_it():
+    """samples: instant — the model sampled at the log's stamps and read linearly like the
+    log: a log of the trace's own values at its stamps gives the same window means, also
+    with the run placed a shift later."""
+    t = np.arange(0.0, 3.0, 1e-3)
+    P = 500.0 + 400.0 * np.sign(np.sin(7 * t)) + 50.0 * t
+    stamps = np.arange(0.0, 3.0, 0.05)
+    edges = window_edges(3.0, 0.2)
+    for shift in (0.0, 0.013):
+        at = np.clip(np.searchsorted(t, stamps - shift, side="right") - 1, 0, len(t) - 1)
+        log = PowerLog(stamps, P[at])
+        measured = log_means(log, 0.0, edges, samples="instant")
+        model = model_means(t, 1e-3, P, edges, shift, "instant", stamps)
+        assert model == pytest.approx(measured, rel=1e-12)
+    # and the mean reading of the model is the trace's own window means, shifted
+    assert model_means(t, 1e-3, P, edges, 0.1) == pytest.approx(
+        trace_means(t, 1e-3, P, edges - 0.1), rel=1e-12
+    )
