@@ -34,7 +34,7 @@ _EXPORTS: dict[str, str] = {
     "build_axis": "energy_sim.scenario.build",
     "build_cell": "energy_sim.scenario.build",
     "build_robot": "energy_sim.scenario.build",
-    "build_calibration": "energy_sim.calibration.setup",
+    "build_calibration": "energy_sim.calibration.build",
     "Cell": "energy_sim.cell.period",
     "CellStudy": "energy_sim.cell.study",
     "run_cell_study": "energy_sim.cell.study",
