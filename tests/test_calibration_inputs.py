@@ -245,3 +245,14 @@ def test_schema_errors(tmp_path, capsys, program):
     )
     msg = _run(tmp_path, capsys, {**_doc(program), "extra": 1})
     assert msg.startswith("extra: unknown key; allowed keys: kind, name, description, scenario")
+
+
+def test_the_generic_builder_points_to_build_calibration(tmp_path, program):
+    from energy_sim import ScenarioError, build, build_calibration, load_scenario
+
+    path = tmp_path / "calib.yaml"
+    path.write_text(yaml.safe_dump(_doc(program)), encoding="utf-8")
+    scenario = load_scenario(path)
+    with pytest.raises(ScenarioError, match="build it with energy_sim.build_calibration"):
+        build(scenario)
+    assert build_calibration(scenario).parameters[0].start == 254.0

@@ -34,6 +34,11 @@ def build(scenario: Scenario) -> AxisSetup | RobotSetup | CellSetup:
         "robot_program": build_robot,
         "welding_cell": build_cell,
     }
+    if scenario.spec.kind not in builders:  # calibration: a layer above (it builds its base)
+        raise ScenarioError(
+            f"{scenario.path}: kind = {scenario.spec.kind!r}: build it with "
+            "energy_sim.build_calibration"
+        )
     return builders[scenario.spec.kind](scenario)
 
 
