@@ -253,6 +253,6 @@ def test_the_generic_builder_points_to_build_calibration(tmp_path, program):
     path = tmp_path / "calib.yaml"
     path.write_text(yaml.safe_dump(_doc(program)), encoding="utf-8")
     scenario = load_scenario(path)
-    with pytest.raises(ScenarioError, match="build it with energy_sim.build_calibration"):
+    with pytest.raises(ScenarioError, match=r"build it with energy_sim\.build_calibration"):
         build(scenario)
     assert build_calibration(scenario).parameters[0].start == 254.0
