@@ -75,7 +75,8 @@ def _problem(folder: Path, noise_W: float, seed: int) -> Path:
         {
             "kind": "calibration",
             "scenario": str(BASE),
-            "measured": [{"power_csv": "measured.csv"}],
+            # the meter stamps each interval at its start: no time shift to fit
+            "measured": [{"power_csv": "measured.csv", "align_s": 0.0}],
             "parameters": params,
         },
     )
@@ -103,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             f"(noise of a 0.2 s window mean: {args.noise / np.sqrt(10):.1f} W)"
         )
         worst = 0.0
-        for p in f.parameters:
+        for p in result.value_fits:
             truth = TRUTH[p.key][0]
             z = (p.value - truth) / p.std if p.std else float("inf")
             worst = max(worst, abs(z))
@@ -116,10 +117,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         # one evaluation: friction/drive only (split reused) vs a payload change (MuJoCo)
         model = setup.model
-        x = f.x.copy()
+        x = result.values.copy()
         swap = []
         for i in range(7):
-            x[0] = f.x[0] + i
+            x[0] = result.values[0] + i
             t1 = time.perf_counter()
             model.evaluate(x)
             swap.append(time.perf_counter() - t1)

@@ -38,3 +38,11 @@ def test_state_log_timings(repo_root, tmp_path, capsys):
     bad.write_text("time,APPL_RUN\n")
     assert tool.main([str(bad)]) == 2
     assert "header must be time_s,APPL_RUN,IN_HOME,STOPPED" in capsys.readouterr().err
+
+
+def test_bench_calibration_runs_and_recovers(repo_root, capsys):
+    bench = load_script(repo_root, "bench_calibration")
+    assert bench.main(["--seed", "7"]) == 0
+    out = capsys.readouterr().out
+    assert "recovery: PASS" in out and "synthetic 5-parameter fit:" in out
+    assert "with a payload change (MuJoCo re-run)" in out
