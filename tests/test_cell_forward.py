@@ -60,7 +60,9 @@ def test_cross_validation_against_the_inverse_mode(setup, forward, which):
         assert run.E_inverse_J == inverse.E_J
         assert np.all(tr.torque_deviation_pct <= 0.1), (run.name, tr.torque_deviation_pct)
         assert abs(run.E_J - inverse.E_J) <= 1e-3 * inverse.E_J, (run.name, run.E_J, inverse.E_J)
-        assert np.all(tr.saturation_s == 0.0) and np.all(tr.max_error_rad < 1e-5)
+        # the calibrated cell's A1 (viscous friction 1-2 kN m s/rad, docs/calibration.md)
+        # touches the motor's peak torque for a few ms in its fastest swing
+        assert np.all(tr.saturation_s <= 0.01) and np.all(tr.max_error_rad < 1e-5)
         assert run.ledger.relative_residual < 1e-9
         assert run.trace.duration_s == pytest.approx(cell.timing.t_gc_s + cell.timing.t_t_s)
     E_f, E_i = sum(r.E_J for r in runs), sum(r.E_inverse_J for r in runs)

@@ -47,10 +47,11 @@ def test_alias_bombs_are_refused_quickly(tmp_path):
 
 
 def test_shared_anchors_are_fine(repo_root):
-    """The bundled cell shares one drive block by an anchor among four robots."""
+    """The bundled cell shares its motor and inverter sets by anchors among four robots."""
     data = read_yaml(repo_root / "scenarios" / "welding_cell.yaml")
     drives = [r["robot"]["drive"] for r in data["robots"].values()]
-    assert all(d is drives[0] for d in drives)
+    for part in ("motors", "inverters"):
+        assert all(d[part] is drives[0][part] for d in drives), part
 
 
 def test_oversized_files_are_refused(tmp_path):

@@ -45,7 +45,7 @@ def test_random_policy_baseline(repo_root, capsys):
     assert tool.main(["--steps", "5", "--seed", "1"]) == 0
     out = capsys.readouterr().out
     assert "WeldingCell-v0, random beta (T_b = 5 s), 5 cycles, seed 1" in out
-    assert "cell study: O1 252.754 kJ, O5 240.910 kJ" in out
+    assert "cell study: O1 280.233 kJ, O5 263.574 kJ" in out
     assert tool.main(["--env", "axis", "--steps", "5"]) == 0
     assert (
         "CartesianAxis-v0 (trapezoidal), random (T, t1/T), 5 round trips" in capsys.readouterr().out
@@ -70,7 +70,7 @@ def test_optimiser_reaches_o5_within_one_percent_in_60_cycles(repo_root, tmp_pat
     out = capsys.readouterr().out
     assert "joint: within 1 % of O5 after" in out
     best = float(out.strip().splitlines()[-3].split()[2])  # the 60th cycle's best so far
-    assert best <= 240.910 * 1.01
+    assert best <= 263.574 * 1.01  # O5 of the bundled cell (the line above)
     assert png.stat().st_size > 10_000
 
 
@@ -83,3 +83,11 @@ def test_rl_example_says_what_it_needs(repo_root, capsys):
         assert 'pip install "energy_sim[rl]"' in capsys.readouterr().err
     else:  # pragma: no cover - the rl extra is not in CI
         pytest.skip("stable-baselines3 installed: the example trains for real")
+
+
+def test_bench_calibration_runs_and_recovers(repo_root, capsys):
+    bench = load_script(repo_root, "bench_calibration")
+    assert bench.main(["--seed", "7"]) == 0
+    out = capsys.readouterr().out
+    assert "recovery: PASS" in out and "synthetic 5-parameter fit:" in out
+    assert "with a payload change (MuJoCo re-run)" in out

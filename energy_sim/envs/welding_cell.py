@@ -45,6 +45,9 @@ BETA_RANGE = (0.02, 1.0)
 #: T_b of the action's ends [s]: the controller minimum (Meike IV-B) to 30 s (longer than
 #: any wait at home of the bundled cell, 28.7 s: the brakes never close).
 BRAKE_DELAY_RANGE_S = (T_MIN_S, 30.0)
+#: A cycle counts as late when a robot's period exceeds the nominal one by more than this [s]:
+#: an override equal to β_min (met to rounding by the action mapping) is on time.
+LATE_TOL_S = 1e-9
 #: Built cells kept per process (keyed by scenario file and content).
 _CACHE_SIZE = 4
 _SETUPS: OrderedDict[tuple[str, str], CellSetup] = OrderedDict()
@@ -315,8 +318,10 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         parts = exact_parts(flat / -1000.0)
         parts_T = parts.T.copy()
         periods = [r.period_s for r in runs]
-        lates = [r.forbidden for r in runs]
         nominal = self._nominal_s
+        # late: in the forbidden zone and longer than the nominal cycle by more than
+        # LATE_TOL_S (β_min itself, met to rounding by the action mapping, is on time)
+        lates = [r.forbidden and r.period_s > nominal + LATE_TOL_S for r in runs]
         violation = any(lates)
         excess = penalty = 0.0  # on time (or no penalty): exactly 0, never -0.0
         if violation:

@@ -81,6 +81,17 @@ class RobotModel:
             tau_g[rows] = self.dynamics_with(self.payload(plan_, int(k))).gravity(q[rows])
         return tau_g
 
+    def with_params(self, params: RobotParams) -> RobotModel:
+        """This robot with other ``params``: the compiled model is reused when the
+        payload and the balancer (the only parameters MuJoCo sees) are unchanged,
+        else compiled anew. Friction, limits, drive and brakes are not in the MJCF.
+        """
+        if params.payload != self.params.payload or params.balancer != self.params.balancer:
+            return RobotModel(params)
+        other = copy.copy(self)
+        other.params = params
+        return other
+
     def plan(self, program: ProgramSpec, home_override: float | None = None) -> ProgramPlan:
         """The program's moves planned within this robot's limits and joint ranges."""
         return plan(program, self.params.limits, self.ranges, home_override)

@@ -126,6 +126,12 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def parse_yaml(text: str) -> Any:
+    """``text`` parsed as :func:`read_yaml` parses a file (duplicate keys refused, YAML 1.2
+    floats such as ``5.0e6``); raises ``yaml.YAMLError`` on malformed text."""
+    return yaml.load(text, Loader=_StrictLoader)
+
+
 def _expanded_size(data: Any, limit: int = MAX_SCENARIO_NODES) -> int:
     """Number of values of ``data`` with shared (aliased) parts counted at every use.
 

@@ -72,7 +72,7 @@ class WeldingCellScenario(ForwardKeys):
     clearance_m: float | None = Field(default=0.30, le=100.0)  # least distance between robots
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
     robots: dict[str, CellRobotSpec]
-    #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
+    #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_motors``);
     #: not read otherwise
     definitions: dict[str, Any] = Field(default_factory=dict)
     dynamics: Dynamics = "inverse"  # forward: the strategies' periods also run forward

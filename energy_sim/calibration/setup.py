@@ -1,0 +1,211 @@
+"""A calibration ready to run: the keys, the logs, the targets, the fit and its result.
+
+:class:`CalibrationSetup` (built by :func:`energy_sim.calibration.build.build_calibration`)
+holds the resolved problem; :meth:`CalibrationSetup.run` fits it (:mod:`.fit`)
+and returns a :class:`CalibrationResult`: the fit, the model before and after,
+and the base scenario's data with the fitted values.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from energy_sim.calibration.fit import FitResult, ParameterFit, fit
+from energy_sim.calibration.grid import model_means
+from energy_sim.calibration.model import OPTIMISED, Outputs, ScenarioModel, SimulatedLog
+from energy_sim.io.power_log import PowerLog
+from energy_sim.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One fitted value: the user's key, the concrete paths it sets, bounds and start."""
+
+    key: str
+    paths: tuple[tuple[str | int, ...], ...]
+    min: float
+    max: float
+    start: float
+
+
+@dataclass(frozen=True)
+class LogData:
+    """One measured log on its windows: the spec, the log, robot index, strategy, means."""
+
+    index: int
+    spec: Any  #: MeasuredLogSpec
+    path: Path
+    log: PowerLog
+    robot: int | None  #: index of the robot in the cell (None: robot program)
+    strategy: str | None
+    edges: np.ndarray  #: window edges [s] from the run's start, (K + 1,)
+    measured: np.ndarray  #: measured window means [W], (K,)
+    sigma_W: float
+    align_s: float  #: the time shift is fitted within ±align_s [s] (0: not fitted)
+
+    @property
+    def widths(self) -> np.ndarray:
+        return np.diff(self.edges)
+
+    def model_means(self, sim: SimulatedLog, shift_s: float) -> np.ndarray:
+        """The simulated run's window means [W] as this log shows them, run ``shift_s`` later."""
+        stamps = self.log.t - self.spec.t0_s
+        return model_means(sim.t, sim.dt, sim.P_ac, self.edges, shift_s, self.spec.samples, stamps)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One target: the spec, the robot index (None: the cell or the program), its σ."""
+
+    index: int
+    spec: Any  #: TargetSpec
+    robot: int | None
+    sigma: float
+
+    @property
+    def needs_study(self) -> bool:
+        """β_opt is needed (a β_opt target, or an O4-O6 energy)."""
+        return self.spec.quantity == "beta_opt" or self.spec.strategy in OPTIMISED
+
+
+@dataclass
+class CalibrationResult:
+    """A finished calibration: the fit, the model before and after, the fitted scenario."""
+
+    setup: CalibrationSetup
+    fit: FitResult
+    before: Outputs
+    after: Outputs
+    data_after: dict[str, Any]  #: the base scenario's data with the fitted values
+
+    @property
+    def values(self) -> np.ndarray:
+        """The fitted values of the keys (without the logs' time shifts)."""
+        return self.fit.x[: len(self.setup.parameters)]
+
+    @property
+    def value_fits(self) -> tuple[ParameterFit, ...]:
+        """The keys' results (the logs' time shifts are in :attr:`shift_fits`)."""
+        return self.fit.parameters[: len(self.setup.parameters)]
+
+    @property
+    def shift_fits(self) -> dict[int, ParameterFit]:
+        """{log index: its fitted time shift [s]} for the logs with ``align_s`` > 0."""
+        fits = self.fit.parameters[len(self.setup.parameters) :]
+        return dict(zip(self.setup.aligned, fits, strict=True))
+
+    def rms_W(self, outputs: Outputs) -> float | None:
+        """Duration-weighted RMS of (model − measured) window means over all logs [W]."""
+        logs = self.setup.logs
+        if not logs:
+            return None
+        sq = sum(
+            float(np.sum(lg.widths * (m - lg.measured) ** 2))
+            for lg, m in zip(logs, outputs.log_means, strict=True)
+        )
+        return math.sqrt(sq / sum(float(np.sum(lg.widths)) for lg in logs))
+
+    def energy_error_pct(self, outputs: Outputs) -> float | None:
+        """(model − measured) energy over all logs' windows [%] of the measured."""
+        logs = self.setup.logs
+        if not logs:
+            return None
+        E_m = sum(float(np.sum(lg.widths * lg.measured)) for lg in logs)
+        E_s = sum(
+            float(np.sum(lg.widths * m)) for lg, m in zip(logs, outputs.log_means, strict=True)
+        )
+        return 100.0 * (E_s - E_m) / E_m
+
+
+@dataclass
+class CalibrationSetup:
+    """Everything a calibration needs; :meth:`run` fits and returns the result."""
+
+    scenario: Scenario  #: the calibration scenario
+    base: Scenario  #: the base scenario it fits
+    base_text: str  #: the base file's text (calibrated.yaml edits it)
+    parameters: tuple[Parameter, ...]
+    logs: tuple[LogData, ...]
+    targets: tuple[Target, ...]
+    model: ScenarioModel
+    settings: Any = field(repr=False)  #: FitSpec
+
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def x0(self) -> np.ndarray:
+        """The start values of the keys."""
+        return np.array([p.start for p in self.parameters])
+
+    @property
+    def aligned(self) -> tuple[int, ...]:
+        """Indices of the logs whose time shift is fitted."""
+        return tuple(i for i, lg in enumerate(self.logs) if lg.align_s > 0)
+
+    def vector(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """The fit's start, min, max and names: the keys, then the aligned logs' shifts [s]."""
+        a = [self.logs[i].align_s for i in self.aligned]
+        start = np.concatenate([self.x0, np.zeros(len(a))])
+        lo = np.concatenate([[p.min for p in self.parameters], -np.array(a)])
+        hi = np.concatenate([[p.max for p in self.parameters], np.array(a)])
+        names = [p.key for p in self.parameters] + [
+            f"measured[{i}].time_shift_s" for i in self.aligned
+        ]
+        return start, lo, hi, names
+
+    def outputs_at(self, v: np.ndarray) -> Outputs:
+        """The model at the fit vector ``v`` (values, then shifts): targets and log means.
+
+        The model runs once per set of values; a change of the shifts alone
+        only moves the simulated runs against the logs' windows.
+        """
+        n = len(self.parameters)
+        x = np.asarray(v[:n], dtype=float)
+        key = x.tobytes()
+        out = self._cache.get(key)
+        if out is None:
+            out = self.model.evaluate(x)
+            self._cache.clear()
+            self._cache[key] = out
+        shifts = dict(zip(self.aligned, np.asarray(v[n:], dtype=float), strict=True))
+        means = tuple(
+            lg.model_means(sim, float(shifts.get(i, 0.0)))
+            for i, (lg, sim) in enumerate(zip(self.logs, out.logs, strict=True))
+        )
+        return out._replace(log_means=means)
+
+    def residuals(self, outputs: Outputs) -> np.ndarray:
+        """Weighted, normalised residuals: (model − data)·weight/σ, logs first, then targets.
+
+        A window shorter than the others counts by √(its share of a full window).
+        """
+        parts = []
+        for lg, m in zip(self.logs, outputs.log_means, strict=True):
+            scale = np.sqrt(lg.widths / self.settings.window_s) * lg.spec.weight / lg.sigma_W
+            parts.append((m - lg.measured) * scale)
+        for t, value in zip(self.targets, outputs.targets, strict=True):
+            parts.append(np.array([(value - t.spec.value) * t.spec.weight / t.sigma]))
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def run(self, progress: Callable[[str], None] | None = None) -> CalibrationResult:
+        """Fit the parameters; the model before (at the starts) and after (fitted)."""
+        start, lo, hi, names = self.vector()
+        before = self.outputs_at(start)
+        result = fit(
+            lambda v: self.residuals(self.outputs_at(v)),
+            lo,
+            hi,
+            start,
+            self.settings,
+            names,
+            progress,
+        )
+        after = self.outputs_at(result.x)
+        n = len(self.parameters)
+        return CalibrationResult(self, result, before, after, self.model.data_at(result.x[:n]))
