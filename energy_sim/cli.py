@@ -37,7 +37,7 @@ def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -
 
 
 def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
-    """One robot's program through MuJoCo and the drive chain; traces to CSV."""
+    """One robot's program through MuJoCo and the drive chain; traces to Parquet or CSV."""
     from energy_sim.report.robot import format_report, results_dict, write_figure, write_outputs
 
     setup = build_robot(scenario)
@@ -45,8 +45,9 @@ def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) ->
     peak = setup.robot.motor_peak_torque_Nm()
     report = format_report(run, peak)
     with atomic_output_dir(out_dir) as tmp:
-        write_json(tmp / "results.json", results_dict(run, scenario.name, peak))
-        write_outputs(run, tmp)
+        fmt = scenario.spec.traces_format
+        write_json(tmp / "results.json", results_dict(run, scenario.name, peak, fmt))
+        write_outputs(run, tmp, fmt)
         write_figure(run, tmp / "power.png")
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
     return report
@@ -58,13 +59,13 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
     from tqdm import tqdm
 
     from energy_sim.cell.study import BRAKE_DELAYS_S, decomposition
-    from energy_sim.io.traces import write_trace_csv
     from energy_sim.report.cell import (
         format_tables,
         results_dict,
         write_decomposition_figure,
         write_figures,
         write_tables_csv,
+        write_traces,
     )
 
     spec = scenario.spec
@@ -96,13 +97,7 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
         write_tables_csv(study, tmp)
         write_figures(study, tmp)
         write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
-        for j, rs in enumerate(study.robots):
-            for strat in spec.traces:
-                e = rs.runs[strat]
-                run = cell.robots[j].period(e.beta, e.T_b_s, cell.timing)
-                write_trace_csv(
-                    tmp / f"trace_{rs.name}_{strat}.csv", run.trace, cell.axis_columns(j, run)
-                )
+        write_traces(study, cell, spec.traces, tmp, spec.traces_format)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
     return report
 

@@ -169,10 +169,10 @@ def test_cell_report_files(cli):
             "results.json",
             "table2.csv",
             "table3.csv",
-            "trace_R1_O6.csv",
-            "trace_R2_O6.csv",
-            "trace_R3_O6.csv",
-            "trace_R4_O6.csv",
+            "trace_R1_O6.parquet",
+            "trace_R2_O6.parquet",
+            "trace_R3_O6.parquet",
+            "trace_R4_O6.parquet",
         ]
     )
     text = (out / "report.txt").read_text()

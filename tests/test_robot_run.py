@@ -12,7 +12,7 @@ from conftest import assert_close
 from energy_sim.cli import main
 from energy_sim.dynamics import SplitTorques, at_override, motor_loads
 from energy_sim.io.state_log import read_state_log
-from energy_sim.io.traces import read_trace_csv
+from energy_sim.io.traces import read_trace
 from energy_sim.motion.program import Motion, ProgramSpec
 from energy_sim.motion.signals import timings_from_signals
 from energy_sim.robot.model import RobotModel
@@ -122,7 +122,7 @@ def test_bundled_program_scenario(cli_run):
         "results.json",
         "segments.csv",
         "states.csv",
-        "trace.csv",
+        "trace.parquet",
     ]
     res = json.loads((out / "results.json").read_text())
     assert abs(res["ledger_residual_J"]) < 1e-9 * res["energy_J"]["E_ac_J"]
@@ -138,7 +138,7 @@ def test_bundled_program_scenario(cli_run):
 
 def test_trace_file_columns(cli_run):
     _, out = cli_run
-    cols = read_trace_csv(out / "trace.csv")
+    cols = read_trace(out / "trace.parquet")
     for name in (
         "t_s",
         "P_ac_W",
@@ -153,12 +153,14 @@ def test_trace_file_columns(cli_run):
         "A6_P_inv_loss_W",
     ):
         assert name in cols, name
-    # τ_m = (τ_I + τ_g + f)/G row by row, Meike (5a), to the file's 10 digits, while the
+    # τ_m = (τ_I + τ_g + f)/G row by row, Meike (5a), to rounding, while the
     # drives are on; with the brakes closed the brakes carry the load and τ_m = 0
     G = 235.0
     on = cols["gamma_br"] == 1
     recon = (cols["A2_tau_I_Nm"] + cols["A2_tau_g_Nm"] + cols["A2_f_Nm"]) / G
-    assert_close(cols["A2_tau_m_Nm"][on], recon[on], rtol=1e-8, atol=1e-8, what="(5a) in the file")
+    assert_close(
+        cols["A2_tau_m_Nm"][on], recon[on], rtol=1e-12, atol=1e-12, what="(5a) in the file"
+    )
     assert (~on).sum() > 1000 and np.all(cols["A2_tau_m_Nm"][~on] == 0.0)
 
 

@@ -1,24 +1,64 @@
-"""Trace files: one columnar CSV per robot and run, written atomically.
+"""Trace files: one table per robot and run, Parquet (default) or CSV, written atomically.
 
-Format: UTF-8, comma-separated, one header row of column names, then one row
-per sample; no comment lines, no index column. The columns, their names and
-units are those of :func:`energy_sim.robot.columns.trace_columns`. The file
-appears complete or not at all (:func:`energy_sim.io.atomic.atomic_file`).
+Both formats hold the columns of :func:`energy_sim.robot.columns.trace_columns`
+in its order, named with their unit (``P_ac_W``, ``U_dc_V``, ``t_s``); the
+file appears complete or not at all (:mod:`energy_sim.io.atomic`).
+
+* **Parquet** (``.parquet``): typed columns — float64, the 0/1 states
+  ``gamma_br``/``gamma_D`` int8 — each with its unit as field metadata
+  (``unit``), zstd-compressed with the floats byte-stream split; values
+  round-trip exactly. Readable by pyarrow, polars, pandas, DuckDB.
+* **CSV** (``.csv``): UTF-8, comma-separated, one header row of the column
+  names, then one row per sample; no comment lines, no index column; 10
+  significant digits by default.
+
+:func:`read_trace` reads either (by suffix) back as {column: (N,) array} with
+the same types, and raises :class:`~energy_sim.exceptions.DataError` with one
+line naming the file — and the row (0-based data row; for CSV also the file
+line) and column where there is one — for a missing, empty, binary, truncated
+or malformed file, a missing or non-finite value, or times that do not
+increase. pyarrow is imported only when a Parquet file is written or read.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from energy_sim.drive.chain import PowerTrace
-from energy_sim.exceptions import DriveError
-from energy_sim.io.atomic import atomic_file
-from energy_sim.robot.columns import trace_columns
+from energy_sim.exceptions import DataError, ParameterError
+from energy_sim.io.atomic import atomic_file, atomic_path
+from energy_sim.robot.columns import STATE_COLUMNS, column_dtype, column_unit, trace_columns
+
+#: trace file formats, as the scenario key ``traces_format`` names them (= the file suffix).
+TRACE_FORMATS = ("parquet", "csv")
+#: schema metadata key marking an energy_sim trace, and its format version.
+PARQUET_MARK = b"energy_sim.trace"
+PARQUET_VERSION = b"1"
+#: zstd level 3 with byte-stream-split floats and no dictionary: measured on the
+#: bundled cell's traces, the smallest files at this speed (higher levels: ~1 %
+#: smaller, 2-10x slower to write; dictionary encoding: larger).
+ZSTD_LEVEL = 3
+
+Columns = dict[str, NDArray]
+
+
+def write_trace(
+    path: str | os.PathLike[str],
+    trace: PowerTrace,
+    axis_columns: Mapping[str, ArrayLike] | None = None,
+) -> Path:
+    """Write ``trace`` in the format of ``path``'s suffix (``.parquet`` or ``.csv``)."""
+    return _by_suffix(Path(path), write_trace_parquet, write_trace_csv)(path, trace, axis_columns)
+
+
+def read_trace(path: str | os.PathLike[str]) -> Columns:
+    """Read a trace file of either format (by suffix) as {column name: (N,) array}."""
+    return _by_suffix(Path(path), read_trace_parquet, read_trace_csv)(path)
 
 
 def write_trace_csv(
@@ -41,12 +81,192 @@ def write_trace_csv(
     return path
 
 
-def read_trace_csv(path: str | os.PathLike[str]) -> dict[str, NDArray[np.float64]]:
-    """Read a trace file back as {column name: (N,) array}."""
+def write_trace_parquet(
+    path: str | os.PathLike[str],
+    trace: PowerTrace,
+    axis_columns: Mapping[str, ArrayLike] | None = None,
+) -> Path:
+    """Write ``trace`` (+ extra per-axis columns, each (N, n)) as Parquet, atomically.
+
+    Float64 columns and int8 states, exactly as in memory; returns the path.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     path = Path(path)
-    with path.open(encoding="utf-8") as fh:
-        names = fh.readline().strip().split(",")
-        data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    cols = trace_columns(trace, axis_columns)
+    fields, arrays = [], []
+    for name, values in cols.items():
+        arr = np.ascontiguousarray(values, dtype=column_dtype(name))
+        arrays.append(pa.array(arr))
+        meta = {b"unit": column_unit(name).encode()}
+        fields.append(pa.field(name, arrays[-1].type, nullable=False, metadata=meta))
+    schema = pa.schema(fields, metadata={PARQUET_MARK: PARQUET_VERSION})
+    table = pa.Table.from_arrays(arrays, schema=schema)
+    floats = [n for n in cols if n not in STATE_COLUMNS]
+    with atomic_path(path) as tmp:
+        pq.write_table(
+            table,
+            tmp,
+            compression="zstd",
+            compression_level=ZSTD_LEVEL,
+            use_dictionary=False,
+            use_byte_stream_split=floats,
+        )
+    return path
+
+
+def read_trace_csv(path: str | os.PathLike[str]) -> Columns:
+    """Read a CSV trace back as {column name: (N,) array} (float64; states int8)."""
+    path = Path(path)
+    raw = _read_bytes(path)
+    if b"\x00" in raw:
+        raise DataError(f"{path}: binary file, not a CSV trace (Parquet traces end in .parquet)")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise DataError(
+            f"{path}: line {line}: not UTF-8 text (byte {exc.start}: {exc.reason})"
+        ) from None
+    lines = text.splitlines()
+    names = [n.strip() for n in lines[0].split(",")] if lines else []
+    if not names or names == [""]:
+        raise DataError(f"{path}: line 1: no header row (the column names)")
+    _check_names(path, names, "line 1: ")
+    body = [(no, ln) for no, ln in enumerate(lines[1:], start=2) if ln.strip()]
+    if not body:
+        raise DataError(f"{path}: no data rows after the header")
+    try:
+        data = np.loadtxt([ln for _, ln in body], delimiter=",", ndmin=2, dtype=float)
+    except ValueError as exc:
+        raise _csv_error(path, names, body, exc) from None
     if data.shape[1] != len(names):
-        raise DriveError(f"{path}: {len(names)} header names but {data.shape[1]} columns")
-    return {name: data[:, i] for i, name in enumerate(names)}
+        raise _csv_error(path, names, body, None)
+
+    def where(row: int) -> str:
+        return f"line {body[row][0]} (row {row})"
+
+    return _checked(path, dict(zip(names, data.T, strict=True)), where)
+
+
+def read_trace_parquet(path: str | os.PathLike[str]) -> Columns:
+    """Read a Parquet trace back as {column name: (N,) array} (float64; states int8)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    _read_bytes(path, head=4)  # missing, a folder, unreadable or empty: DataError
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DataError(f"{path}: not a readable Parquet trace (truncated?): {first}") from None
+    names = table.column_names
+    if not names:
+        raise DataError(f"{path}: no columns")
+    _check_names(path, names, "")
+    if table.num_rows == 0:
+        raise DataError(f"{path}: no data rows")
+    cols: Columns = {}
+    for name, col in zip(names, table.columns, strict=True):
+        kind = col.type
+        if not (
+            pa.types.is_floating(kind) or pa.types.is_integer(kind) or pa.types.is_boolean(kind)
+        ):
+            raise DataError(f"{path}: column {name}: type {kind} is not numeric")
+        if col.null_count:
+            row = int(np.argmax(pc.is_null(col).to_numpy(zero_copy_only=False)))
+            raise DataError(f"{path}: row {row}, column {name}: missing value (null)")
+        cols[name] = col.to_numpy().astype(float)
+    return _checked(path, cols, lambda row: f"row {row}")
+
+
+def _by_suffix(path: Path, parquet: Callable, csv: Callable) -> Callable:
+    suffix = path.suffix.lower()
+    if suffix == ".parquet":
+        return parquet
+    if suffix == ".csv":
+        return csv
+    raise ParameterError(
+        f"{path}: unknown trace format {suffix or '(no suffix)'!r}; trace files end in "
+        + " or ".join(f".{f}" for f in TRACE_FORMATS)
+    )
+
+
+def _read_bytes(path: Path, head: int | None = None) -> bytes:
+    """The file's bytes (the first ``head`` only); DataError if missing, a folder or empty."""
+    if path.is_dir():
+        raise DataError(f"{path}: is a folder, not a trace file")
+    try:
+        with path.open("rb") as fh:
+            raw = fh.read() if head is None else fh.read(head)
+    except FileNotFoundError:
+        raise DataError(f"{path}: trace file not found") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read the trace file ({exc.strerror})") from None
+    if not raw:
+        raise DataError(f"{path}: empty file")
+    return raw
+
+
+def _check_names(path: Path, names: list[str], where: str) -> None:
+    if any(not n for n in names):
+        raise DataError(f"{path}: {where}empty column name in the header")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise DataError(f"{path}: {where}column names must be unique, repeated: {repeated}")
+    if "t_s" not in names:
+        raise DataError(f"{path}: {where}no column t_s (the sample times [s]); got {names[:5]}")
+
+
+def _csv_error(path: Path, names: list[str], body: list[tuple[int, str]], exc) -> DataError:
+    """The first row or cell of a CSV trace that does not parse, as one DataError."""
+    for i, (no, ln) in enumerate(body):
+        cells = ln.split(",")
+        if len(cells) != len(names):
+            hint = " (truncated file?)" if i == len(body) - 1 else ""
+            return DataError(
+                f"{path}: line {no} (row {i}): {len(cells)} values, the header names "
+                f"{len(names)} columns{hint}"
+            )
+        for name, cell in zip(names, cells, strict=True):
+            try:
+                float(cell)
+            except ValueError:
+                return DataError(
+                    f"{path}: line {no} (row {i}), column {name}: {cell!r} is not a number"
+                )
+    return DataError(f"{path}: cannot parse the rows ({exc})")
+
+
+def _checked(path: Path, cols: Columns, where: Callable[[int], str]) -> Columns:
+    """Finite values, 0/1 states, increasing time; states as int8, the rest float64."""
+    bad = [
+        (int(np.argmax(~np.isfinite(v))), n) for n, v in cols.items() if not np.isfinite(v).all()
+    ]
+    if bad:
+        row, name = min(bad)
+        value = float(cols[name][row])
+        raise DataError(f"{path}: {where(row)}, column {name}: {value!r} is not finite")
+    out: Columns = {}
+    for name, values in cols.items():
+        dtype = column_dtype(name)
+        if dtype != np.float64:
+            off = (values != 0.0) & (values != 1.0)
+            if off.any():
+                row = int(np.argmax(off))
+                raise DataError(
+                    f"{path}: {where(row)}, column {name}: {float(values[row])!r} must be 0 or 1"
+                )
+        out[name] = np.ascontiguousarray(values, dtype=dtype)
+    t = out["t_s"]
+    step = np.diff(t)
+    if (step <= 0).any():
+        row = int(np.argmax(step <= 0)) + 1
+        raise DataError(
+            f"{path}: {where(row)}, column t_s: {float(t[row])!r} s does not increase "
+            f"(previous row {float(t[row - 1])!r} s); rows must be in time order"
+        )
+    return out

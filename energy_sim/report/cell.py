@@ -1,4 +1,4 @@
-"""Report of a cell study: Tables II and III, brake wear, results.json, CSV, figures."""
+"""Report of a cell study: Tables II and III, brake wear, results.json, CSV, figures, traces."""
 
 from __future__ import annotations
 
@@ -8,8 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from energy_sim.cell.period import Cell
 from energy_sim.cell.study import BRAKE_DELAYS_S, CellStudy
 from energy_sim.cell.timing import STRATEGIES
+from energy_sim.io.traces import write_trace
 
 SAVING_STRATEGIES = tuple(s.name for s in STRATEGIES[1:])  # O2..O6
 
@@ -224,3 +226,25 @@ def write_decomposition_figure(rows: dict[float, dict[str, np.ndarray]], name: s
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def write_traces(
+    study: CellStudy,
+    cell: Cell,
+    strategies: tuple[str, ...],
+    out_dir: Path,
+    traces_format: str = "parquet",
+) -> list[Path]:
+    """``trace_<robot>_<strategy>.<format>`` of every robot for each of ``strategies``.
+
+    Each is the whole period at the strategy's (β, T_b) (:meth:`CellRobot.period`),
+    with the per-axis motion and load columns (:meth:`Cell.axis_columns`).
+    """
+    paths = []
+    for k, rs in enumerate(study.robots):
+        for strat in strategies:
+            e = rs.runs[strat]
+            run = cell.robots[k].period(e.beta, e.T_b_s, cell.timing)
+            path = out_dir / f"trace_{rs.name}_{strat}.{traces_format}"
+            paths.append(write_trace(path, run.trace, cell.axis_columns(k, run)))
+    return paths

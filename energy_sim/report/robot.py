@@ -1,4 +1,4 @@
-"""Outputs of a robot-program run: terminal report, results.json, CSV traces, figure."""
+"""Outputs of a robot-program run: terminal report, results.json, trace files, figure."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from energy_sim.io.state_log import write_state_log
-from energy_sim.io.traces import write_trace_csv
+from energy_sim.io.traces import write_trace
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.kr210 import JOINT_NAMES
 from energy_sim.robot.run import RobotRun
@@ -59,8 +59,10 @@ def format_report(run: RobotRun, peak_Nm: np.ndarray) -> str:
     return "\n".join(lines)
 
 
-def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict[str, Any]:
-    """The content of ``results.json``."""
+def results_dict(
+    run: RobotRun, scenario_name: str, peak_Nm: np.ndarray, traces_format: str = "parquet"
+) -> dict[str, Any]:
+    """The content of ``results.json`` (``traces_format``: the trace file's, for ``files``)."""
     tm, st, L = run.timings, run.signal_timings, run.ledger
     return {
         "scenario": scenario_name,
@@ -85,14 +87,19 @@ def results_dict(run: RobotRun, scenario_name: str, peak_Nm: np.ndarray) -> dict
             zip(JOINT_NAMES, np.abs(run.motor.tau_m).max(axis=0).tolist(), strict=True)
         ),
         "motor_peak_torque_limit_Nm": dict(zip(JOINT_NAMES, peak_Nm.tolist(), strict=True)),
-        "files": {"trace": "trace.csv", "states": "states.csv", "segments": "segments.csv"},
+        "files": {
+            "trace": f"trace.{traces_format}",
+            "states": "states.csv",
+            "segments": "segments.csv",
+        },
     }
 
 
-def write_outputs(run: RobotRun, out_dir: Path) -> None:
-    """trace.csv, states.csv and segments.csv into ``out_dir`` (a fresh folder)."""
+def write_outputs(run: RobotRun, out_dir: Path, traces_format: str = "parquet") -> None:
+    """trace.parquet (or .csv), states.csv and segments.csv into ``out_dir`` (a fresh folder)."""
     s = run.motion
-    write_trace_csv(out_dir / "trace.csv", run.trace, axis_columns(s, run.loads, run.trace))
+    trace = out_dir / f"trace.{traces_format}"
+    write_trace(trace, run.trace, axis_columns(s, run.loads, run.trace))
     write_state_log(out_dir / "states.csv", s.t, s.APPL_RUN, s.IN_HOME, s.STOPPED)
     with (out_dir / "segments.csv").open("w", newline="", encoding="utf-8") as fh:
         rows = run.plan.table()

@@ -59,8 +59,82 @@ AXIS_COLUMNS: tuple[tuple[str, str], ...] = (
     ("I_ph_A", "I_ph"),
 )
 #: unit suffixes accepted on extra per-axis column names.
-UNITS = ("rad", "rad_s", "rad_s2", "Nm", "W", "A", "V", "J", "s", "K", "degC", "1")
+UNITS = (
+    "rad",
+    "rad_s",
+    "rad_s2",
+    "m",
+    "m_s",
+    "m_s2",
+    "N",
+    "Nm",
+    "W",
+    "A",
+    "V",
+    "J",
+    "s",
+    "K",
+    "degC",
+    "1",
+)
 _EXTRA = re.compile(r"^[A-Za-z][A-Za-z0-9_]*?_(" + "|".join(UNITS) + r")$")
+_AXIS = re.compile(r"^(A[1-9][0-9]*)_(.+)$")
+#: the 0/1 state columns: stored as int8 (everything else is float64).
+STATE_COLUMNS = ("gamma_br", "gamma_D")
+#: unit suffix → unit symbol, longest suffix first (``rad_s2`` before ``rad_s`` and ``s``).
+_SYMBOLS = {
+    "rad_s2": "rad/s²",
+    "rad_s": "rad/s",
+    "m_s2": "m/s²",
+    "m_s": "m/s",
+    "degC": "°C",
+    "rad": "rad",
+    "Nm": "N·m",
+    "W": "W",
+    "A": "A",
+    "V": "V",
+    "J": "J",
+    "N": "N",
+    "m": "m",
+    "s": "s",
+    "K": "K",
+    "1": "1",
+}
+
+
+def column_unit(name: str) -> str:
+    """Unit symbol of a trace column from its name: ``P_ac_W`` → ``W``, ``A2_qd_rad_s`` → ``rad/s``.
+
+    The state columns (:data:`STATE_COLUMNS`) are dimensionless (``1``); a name
+    without a known unit suffix raises :class:`DriveError`.
+    """
+    if name in STATE_COLUMNS:
+        return "1"
+    for suffix, symbol in _SYMBOLS.items():
+        if name.endswith("_" + suffix) and len(name) > len(suffix) + 1:
+            return symbol
+    raise DriveError(f"column {name!r}: no unit suffix; allowed: {', '.join(UNITS)}")
+
+
+def split_column(name: str) -> tuple[str | None, str, str]:
+    """(axis or None, quantity, unit symbol) of a column: ``A2_tau_m_Nm`` → ("A2", "tau_m", "N·m").
+
+    ``P_ac_W`` → (None, "P_ac", "W"); the states keep their name (``gamma_br``, unit "1").
+    """
+    unit = column_unit(name)
+    if name in STATE_COLUMNS:
+        return None, name, unit
+    suffix = next(s for s, sym in _SYMBOLS.items() if sym == unit and name.endswith("_" + s))
+    stem = name[: -len(suffix) - 1]
+    axis = _AXIS.match(stem)
+    if axis:
+        return axis.group(1), axis.group(2), unit
+    return None, stem, unit
+
+
+def column_dtype(name: str) -> np.dtype:
+    """Storage type of a trace column: int8 for the 0/1 states, float64 otherwise."""
+    return np.dtype(np.int8) if name in STATE_COLUMNS else np.dtype(np.float64)
 
 
 def axis_columns(motion: Motion, loads: JointLoads, trace: PowerTrace) -> dict[str, np.ndarray]:

@@ -44,6 +44,7 @@ class RobotProgramScenario(StrictModel):
     program: ProgramSchema
     dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.motion.program)
     hold_until_s: float | None = None  # wait at home until this time [s], e.g. the cycle end
+    traces_format: Literal["parquet", "csv"] = "parquet"  # trace file format (energy_sim.io.traces)
 
     @field_validator("dt_s")
     @classmethod

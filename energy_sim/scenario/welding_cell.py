@@ -66,6 +66,7 @@ class WeldingCellScenario(StrictModel):
     brake_wear: BrakeWearSpec = BrakeWearSpec()
     clearance_m: float | None = 0.30  # minimum distance between robots at program poses
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
+    traces_format: Literal["parquet", "csv"] = "parquet"  # trace file format (energy_sim.io.traces)
     robots: dict[str, CellRobotSpec]
     #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_drive``);
     #: not read otherwise
