@@ -1,9 +1,11 @@
-"""Command line: ``python -m energy_sim.run SCENARIO.yaml [--out DIR] [--quiet]``.
+"""Command line: ``python -m energy_sim.run SCENARIO.yaml [--out DIR] [--quiet] [--rerun F.rrd]``.
 
 Loads and validates the scenario, builds it (:mod:`energy_sim.scenario.build`),
 runs the job of its ``kind``, prints the report and writes the output folder
 (default ``runs/<scenario-name>/``). Bad input prints one line to stderr and
-exits with status 2, writing nothing.
+exits with status 2, writing nothing. ``--rerun F.rrd`` also writes a rerun
+recording of the run, ``--spawn`` opens a viewer on it
+(:mod:`energy_sim.report.recording`); without them rerun is never imported.
 """
 
 from __future__ import annotations
@@ -12,16 +14,22 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from energy_sim.exceptions import EnergySimError
 from energy_sim.report.output import atomic_output_dir, check_output_dir, write_json
 from energy_sim.scenario import Scenario, build_axis, build_cell, build_robot, load_scenario
 
+if TYPE_CHECKING:
+    from energy_sim.report.recording import RecordingOutput
+
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 
 
-def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+def run_cartesian_axis(
+    scenario: Scenario, out_dir: Path, quiet: bool = False, recording: RecordingOutput | None = None
+) -> str:
     """Carabin Test T / Test t1 for each profile; returns the printed report."""
     from energy_sim.report.axis import format_table, results_dict, write_figures
 
@@ -33,10 +41,16 @@ def run_cartesian_axis(scenario: Scenario, out_dir: Path, quiet: bool = False) -
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_figures(study, tmp)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+        if recording is not None:
+            from energy_sim.report.rerun import record_axis
+
+            recording.write(tmp, lambda rec: record_axis(rec, setup, study), scenario.name)
     return report
 
 
-def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+def run_robot_program(
+    scenario: Scenario, out_dir: Path, quiet: bool = False, recording: RecordingOutput | None = None
+) -> str:
     """One robot's program through MuJoCo and the drive chain; traces to Parquet or CSV."""
     from energy_sim.report.robot import format_report, results_dict, write_figure, write_outputs
 
@@ -50,10 +64,16 @@ def run_robot_program(scenario: Scenario, out_dir: Path, quiet: bool = False) ->
         write_outputs(run, tmp, fmt)
         write_figure(run, tmp / "power.png")
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+        if recording is not None:
+            from energy_sim.report.rerun import record_robot
+
+            recording.write(tmp, lambda rec: record_robot(rec, setup, run), scenario.name)
     return report
 
 
-def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> str:
+def run_welding_cell(
+    scenario: Scenario, out_dir: Path, quiet: bool = False, recording: RecordingOutput | None = None
+) -> str:
     """Meike Sec. IV: β_opt per robot and T_b, strategies O1-O6, Tables II-III, figures."""
     import numpy as np
     from tqdm import tqdm
@@ -99,11 +119,16 @@ def run_welding_cell(scenario: Scenario, out_dir: Path, quiet: bool = False) -> 
         write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
         write_traces(study, cell, spec.traces, tmp, spec.traces_format)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+        if recording is not None:  # the strategies of the trace files (none: O1-O6)
+            from energy_sim.report.rerun import record_cell
+
+            runs = list(spec.traces) or None
+            recording.write(tmp, lambda rec: record_cell(rec, setup, study, runs), scenario.name)
     return report
 
 
-#: The job run for each scenario kind.
-JOBS: dict[str, Callable[[Scenario, Path, bool], str]] = {
+#: The job run for each scenario kind: (scenario, out_dir, quiet, recording) -> report.
+JOBS: dict[str, Callable[..., str]] = {
     "cartesian_axis": run_cartesian_axis,
     "robot_program": run_robot_program,
     "welding_cell": run_welding_cell,
@@ -123,6 +148,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="output folder (default: runs/<scenario-name>/ in the current folder)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
+    parser.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        metavar="PATH.rrd",
+        help="also write a rerun recording of the run (open it with `rerun PATH.rrd`)",
+    )
+    parser.add_argument(
+        "--spawn",
+        action="store_true",
+        help="open a rerun viewer on the recording, if one can start here",
+    )
     return parser
 
 
@@ -133,13 +170,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         scenario = load_scenario(args.scenario)
         out_dir = args.out if args.out is not None else Path("runs") / scenario.name
         out_dir = check_output_dir(out_dir)  # before any work: refuse foreign folders
-        report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet)
+        recording = _recording(args.rerun, args.spawn, out_dir)  # also before any work
+        report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet, recording)
     except EnergySimError as exc:
         print(f"energy-sim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(report)
     print(f"\nwrote {out_dir}/")
+    if recording is not None and recording.path is not None:
+        print(f"wrote {recording.path} (open it with: rerun {recording.path})")
     return EXIT_OK
+
+
+def _recording(path: Path | None, spawn: bool, out_dir: Path) -> RecordingOutput | None:
+    """The checked ``--rerun``/``--spawn`` target (None without them: rerun stays unimported)."""
+    if path is None and not spawn:
+        return None
+    from energy_sim.report.recording import RecordingOutput
+
+    recording = RecordingOutput.check(path, spawn, out_dir)
+    if recording.warning:
+        print(f"energy-sim: warning: {recording.warning}", file=sys.stderr)
+    return recording
 
 
 def console_main() -> None:

@@ -277,6 +277,25 @@ class AxisSetup:
     regenerative: bool = True
     ruckig_limits: AxisMotionLimits | None = None
 
+    def profile(self, test: str, kind: str, x: float) -> PtpProfile | RuckigProfile:
+        """Profile ``kind`` of ``test`` at x (Test T: T [s]; Test t1: t1/T), as the study has it.
+
+        Test T: t1 = t3 = ratio·T; for ``ruckig`` T = T_O/β, so β = T_O/T (at most 1).
+        Test t1: t1 = t3 = x·T at the fixed T.
+        """
+        if test == "test_T":
+            if kind == "ruckig":
+                lim = self.ruckig_limits or AxisMotionLimits.from_drive(self.axis.params)
+                T_min = RuckigProfile(self.L_m, lim.v_max_m_s, lim.a_max_m_s2, lim.j_max_m_s3).T_s
+                beta = min(1.0, T_min / x)
+                return RuckigProfile(self.L_m, lim.v_max_m_s, lim.a_max_m_s2, lim.j_max_m_s3, beta)
+            r = self.test_T.t1_over_T
+            return PtpProfile(kind, self.L_m, x, r * x, r * x)
+        if test == "test_t1":
+            T = self.test_t1.T_s
+            return PtpProfile(kind, self.L_m, T, x * T, x * T)
+        raise ParameterError(f"test = {test!r}: allowed: test_T, test_t1")
+
     def run(self, progress: Callable[[str], None] | None = None) -> AxisStudy:
         """:func:`run_axis_study` with this setup."""
         return run_axis_study(

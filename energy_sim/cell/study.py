@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from energy_sim.cell.layout import RobotPlacement
 from energy_sim.cell.period import Cell, PeriodEnergy
 from energy_sim.cell.timing import (
     LIFETIME_YEARS,
@@ -116,10 +117,15 @@ class StudySettings:
 
 @dataclass
 class CellSetup:
-    """A cell ready to study (what a ``welding_cell`` scenario builds)."""
+    """A cell ready to study (what a ``welding_cell`` scenario builds).
+
+    ``placements``: where the robots stand (:class:`~energy_sim.cell.layout.RobotPlacement`,
+    in the order of ``cell.robots``), for the 3D scene of a recording; None if unknown.
+    """
 
     cell: Cell
     settings: StudySettings = field(default_factory=StudySettings)
+    placements: tuple[RobotPlacement, ...] | None = None
 
     def run(self, progress: Callable[[str], None] | None = None) -> CellStudy:
         """:func:`run_cell_study` with this setup's settings."""

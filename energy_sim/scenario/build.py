@@ -93,7 +93,7 @@ def build_cell(scenario: Scenario, progress: Callable[[str], None] | None = None
         cell = Cell(robots, spec.transfer_time_s)
     if spec.clearance_m is not None:
         check_cell_clearance(scenario, spec.clearance_m)
-    return CellSetup(cell, spec.study_settings())
+    return CellSetup(cell, spec.study_settings(), spec.placements())
 
 
 def check_cell_clearance(scenario: Scenario, clearance_m: float) -> None:

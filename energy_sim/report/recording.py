@@ -1,0 +1,138 @@
+"""Where a command-line run sends its rerun recording: a ``.rrd`` file, a viewer, or both.
+
+``--rerun PATH.rrd`` writes the recording atomically (a temporary file in
+the same folder, renamed when complete): a failed run leaves no partial file
+and an earlier recording in place. A path directly inside the run's output
+folder (``--out``) is written with the run's other outputs and belongs to the
+run folder. The path is checked before anything is computed; a bad one is an
+:class:`~energy_sim.exceptions.OutputError` (exit status 2).
+
+``--spawn`` opens a rerun viewer on the recording if one can start: it needs
+the ``rerun`` executable (rerun-sdk) and, on Linux, a display. Otherwise the
+run goes on without it and :attr:`RecordingOutput.warning` says why, in one
+line (the run itself succeeds: exit status 0).
+
+Nothing here imports rerun until :meth:`RecordingOutput.write`.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from energy_sim.exceptions import OutputError
+from energy_sim.io.atomic import atomic_path
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+#: rerun application id of every energy_sim recording.
+APPLICATION_ID = "energy_sim"
+
+
+@dataclass(frozen=True)
+class RecordingOutput:
+    """A checked recording target (:meth:`check`); :meth:`write` records into it."""
+
+    path: Path | None  #: absolute .rrd path, or None (viewer only)
+    spawn: bool  #: open a viewer (only if :attr:`warning` is None)
+    in_run_folder: bool = False  #: ``path`` lies directly in the run's output folder
+    warning: str | None = None  #: why no viewer opens, if ``spawn`` was asked
+
+    @classmethod
+    def check(cls, path: Path | None, spawn: bool, out_dir: Path) -> RecordingOutput:
+        """Validate ``--rerun PATH`` against the output folder ``out_dir`` (absolute)."""
+        warning = viewer_problem() if spawn else None
+        if warning is not None:
+            tail = f"; open the recording with `rerun {path}`" if path else "; nothing is recorded"
+            warning = f"--spawn: cannot open a rerun viewer ({warning}){tail}"
+        if path is None:
+            return cls(None, spawn and warning is None, False, warning)
+        shown = path
+        path = Path(path).expanduser().absolute()
+        if path.is_dir():
+            raise OutputError(f"--rerun {shown}: is a folder; give a file name ending in .rrd")
+        if path.suffix != ".rrd":
+            raise OutputError(f"--rerun {shown}: must be a file name ending in .rrd")
+        parent = path.parent.resolve()
+        path = parent / path.name
+        out_dir = Path(out_dir).resolve()
+        if parent == out_dir:
+            return cls(path, spawn and warning is None, True, warning)
+        if out_dir in parent.parents:
+            raise OutputError(
+                f"--rerun {shown}: inside the output folder {out_dir} but not directly in it; "
+                "put the recording in that folder or outside it"
+            )
+        if not parent.exists():
+            raise OutputError(f"--rerun {shown}: folder {parent} does not exist")
+        if not parent.is_dir():
+            raise OutputError(f"--rerun {shown}: {parent} is not a folder")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise OutputError(f"--rerun {shown}: folder {parent} is not writable")
+        return cls(path, spawn and warning is None, False, warning)
+
+    def write(self, run_dir: Path, record: Callable[[rr.RecordingStream], Any], name: str) -> None:
+        """Run ``record(rec)`` on a fresh stream into the file and/or a new viewer.
+
+        ``run_dir``: the temporary folder of the run's outputs (for a path in
+        the run folder); ``name``: the recording's name (the scenario's).
+        """
+        import rerun as rr
+
+        rec = rr.RecordingStream(APPLICATION_ID)
+        target = run_dir / self.path.name if self.in_run_folder and self.path else self.path
+        viewer = self._spawn_viewer(rr) if self.spawn else None
+        if target is None:  # viewer only
+            if viewer is not None:
+                rec.set_sinks(viewer)
+                self._record(rec, record, name)
+            return
+        with atomic_path(target) as tmp:
+            sinks = [rr.FileSink(str(tmp))] + ([viewer] if viewer is not None else [])
+            rec.set_sinks(*sinks)
+            self._record(rec, record, name)
+
+    @staticmethod
+    def _record(rec: rr.RecordingStream, record: Callable, name: str) -> None:
+        try:
+            rec.send_recording_name(name)
+            record(rec)
+            rec.flush()
+        finally:
+            rec.disconnect()
+
+    @staticmethod
+    def _spawn_viewer(rr):
+        """A sink to a freshly started viewer, or None (with a warning line) if it fails."""
+        try:
+            rr.spawn(connect=False, executable_path=viewer_executable())
+        except Exception as exc:  # the viewer is a convenience: the run goes on without it
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            print(
+                f"energy-sim: warning: --spawn: the viewer did not start ({first})", file=sys.stderr
+            )
+            return None
+        return rr.GrpcSink()
+
+
+def viewer_executable() -> str | None:
+    """The ``rerun`` viewer executable: beside this Python (a venv), else on PATH."""
+    here = Path(sys.executable).parent / ("rerun.exe" if os.name == "nt" else "rerun")
+    return str(here) if here.is_file() else shutil.which("rerun")
+
+
+def viewer_problem() -> str | None:
+    """Why no rerun viewer can start here, or None if one can."""
+    if viewer_executable() is None:
+        return "no `rerun` executable found; it comes with rerun-sdk"
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        return "no display: DISPLAY and WAYLAND_DISPLAY are unset"
+    return None

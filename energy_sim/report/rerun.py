@@ -1,0 +1,507 @@
+"""Rerun recordings of a run: power traces, the robots' motion in 3D, an energy summary.
+
+Each recorder takes an explicit :class:`rerun.RecordingStream`, logs whole
+traces on the ``sim_time`` timeline (integer nanoseconds,
+:mod:`energy_sim.report.rerun_series`) and the MuJoCo geometry with body
+poses (:mod:`energy_sim.report.rerun_scene`), sends the :func:`blueprint`
+and returns what it recorded (:class:`Recorded`):
+
+* :func:`record_robot` — one ``robot_program`` run: ``robot/P_ac``,
+  ``robot/A2/tau_m``, ``robot/APPL_RUN``, …, ``robot/world/<body>``,
+  ``robot/summary``;
+* :func:`record_cell` — welding-cell periods, several runs side by side (the
+  strategies O1-O6, or a β sweep, :class:`CellRun`): ``cell/<run>/R2/P_ac``,
+  ``cell/<run>/R2/A2/tau_m``, the cell total ``cell/<run>/P_ac``, the robots
+  ``cell/<run>/world/R2/<body>`` and the static car body and skid
+  ``cell/scene``; ``cell/summary`` (text) and ``cell/summary/E_kJ`` (bars);
+* :func:`record_axis` — the Carabin axis: each test's profiles at their
+  optimum and comparison point, ``axis/test_T/<kind>/optimum/power`` (and
+  ``position``, ``velocity``, ``acceleration``, ``force``, ``torque``,
+  ``current``, ``voltage``), the carriage in 3D, ``axis/summary``.
+
+Values are the simulated arrays themselves (bit for bit); a drive-trace row
+holds until the next (drawn as steps). rerun is imported by these functions
+only, never by ``import energy_sim``; the command line imports this module
+only for ``--rerun``/``--spawn`` (:mod:`energy_sim.report.recording`).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from energy_sim.axis.model import JOINT_NAME
+from energy_sim.cell.timing import STRATEGIES
+from energy_sim.exceptions import ParameterError
+from energy_sim.paths import mjcf_path
+from energy_sim.report.rerun_scene import (
+    POSE_RATE_HZ,
+    drawable_bodies,
+    log_geometry,
+    log_mount,
+    log_poses,
+)
+from energy_sim.report.rerun_series import (
+    ROBOT_SIGNALS,
+    STATE_BITS,
+    TIMELINE,
+    TOTAL_COLOUR,
+    Series,
+    log_style,
+    select_columns,
+    send_series,
+    time_column,
+)
+from energy_sim.robot.columns import axis_columns, trace_columns
+from energy_sim.robot.kr210 import axis_indices
+
+if TYPE_CHECKING:
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    from energy_sim.axis.study import AxisSetup, AxisStudy
+    from energy_sim.cell.study import CellSetup, CellStudy
+    from energy_sim.motion.program import Motion
+    from energy_sim.robot.run import RobotRun, RobotSetup
+
+_NAME = re.compile(r"^[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*$")
+#: power signals of a robot drawn together (one view per robot).
+POWER = tuple(s.rsplit("_", 1)[0] for s in ROBOT_SIGNALS if s.startswith("P_"))
+#: the axis profile signals: (column, MoveResult field).
+AXIS_PROFILE = (
+    ("position_m", "q"),
+    ("velocity_m_s", "qd"),
+    ("acceleration_m_s2", "qdd"),
+    ("force_N", "force_N"),
+    ("torque_Nm", "torque_Nm"),
+    ("current_A", "current_A"),
+    ("voltage_V", "voltage_V"),
+    ("power_W", "power_W"),
+)
+#: the points of each axis test recorded: the simulated optimum and the comparison point.
+POINTS = ("optimum", "compare")
+_KIND_COLOURS = {"trapezoidal": (31, 119, 180), "cycloidal": (214, 39, 40), "ruckig": (44, 160, 44)}
+
+
+class Recorded(NamedTuple):
+    """What a recorder logged, for :func:`blueprint`.
+
+    ``runs``: the run subtrees (cell runs; axis tests); ``robots``: the robots
+    of each run (axis: the profile kinds). Empty for a single robot program.
+    """
+
+    kind: str  #: the scenario kind: robot_program, welding_cell or cartesian_axis
+    root: str
+    runs: tuple[str, ...] = ()
+    robots: tuple[str, ...] = ()
+
+
+class CellRun(NamedTuple):
+    """One period of every robot of the cell at (β, T_b): a run subtree ``<root>/<name>``."""
+
+    name: str  #: entity path part, e.g. "O6" or "beta_0.80"
+    beta: float | tuple[float, ...]  #: the move home's override, one for all robots or per robot
+    T_b_s: float  #: brake release delay [s]
+
+
+def strategy_runs(study: CellStudy, names: Iterable[str] | None = None) -> list[CellRun]:
+    """The strategies ``names`` (default O1-O6) as :class:`CellRun`, with each robot's β_opt."""
+    known = {s.name: s for s in STRATEGIES}
+    runs = []
+    for name in names if names is not None else known:
+        if name not in known:
+            raise ParameterError(f"runs: {name!r} is not a strategy; allowed: {', '.join(known)}")
+        betas = tuple(r.runs[name].beta for r in study.robots)
+        runs.append(CellRun(name, betas, known[name].T_b_s))
+    return runs
+
+
+def beta_sweep(betas: Iterable[float], T_b_s: float) -> list[CellRun]:
+    """A β sweep at one brake delay: one run ``beta_<β>`` per override, all robots alike."""
+    return [CellRun(f"beta_{b:.4g}", float(b), float(T_b_s)) for b in betas]
+
+
+def record_robot(
+    rec: rr.RecordingStream,
+    setup: RobotSetup,
+    run: RobotRun,
+    *,
+    root: str = "robot",
+    columns: Iterable[str] | None = None,
+    pose_rate_hz: float = POSE_RATE_HZ,
+    send_blueprint: bool = True,
+) -> Recorded:
+    """Record one robot program run below ``root`` (see the module docstring).
+
+    ``columns``: trace columns to record (None: the review signals of
+    :mod:`~energy_sim.report.rerun_series`; ``["all"]``: every column).
+    """
+    root = _check_name(root, "root")
+    cols = trace_columns(run.trace, axis_columns(run.motion, run.loads, run.trace))
+    _record_trace(rec, root, cols, run.motion, columns, "")
+    model = setup.robot.model
+    bodies = drawable_bodies(model)
+    log_geometry(rec, f"{root}/world", model, bodies)
+    q, adr = run.motion.q, axis_indices(model).qpos
+    log_poses(rec, f"{root}/world", model, bodies, run.motion.t, q, adr, pose_rate_hz)
+    L = run.ledger
+    lines = [
+        f"# {root}: energy ledger over {run.trace.duration_s:.2f} s",
+        "",
+        "| where the grid energy goes | kJ |",
+        "|---|---:|",
+        *(f"| {label} | {value / 1e3:.3f} |" for label, value in _ledger_rows(L)),
+        "",
+        f"E_ac = {L.E_ac_J / 1e3:.3f} kJ from the grid (mean P_ac "
+        f"{L.E_ac_J / run.trace.duration_s:.0f} W); brakes closed {run.brakes.n_closings} "
+        "times; move home at override "
+        f"{run.plan.home_override:g}.",
+    ]
+    _log_text(rec, f"{root}/summary", "\n".join(lines))
+    recorded = Recorded("robot_program", root)
+    if send_blueprint:
+        rec.send_blueprint(blueprint(recorded))
+    return recorded
+
+
+def record_cell(
+    rec: rr.RecordingStream,
+    setup: CellSetup,
+    study: CellStudy | None = None,
+    runs: Sequence[str | CellRun] | None = None,
+    *,
+    root: str = "cell",
+    columns: Iterable[str] | None = None,
+    pose_rate_hz: float = POSE_RATE_HZ,
+    send_blueprint: bool = True,
+) -> Recorded:
+    """Record whole cell periods, one subtree per run (see the module docstring).
+
+    ``runs``: strategy names (their β_opt from ``study``) and/or
+    :class:`CellRun`; None: the strategies O1-O6. Each robot's period is
+    :meth:`~energy_sim.cell.period.CellRobot.period` (the trace) with
+    :meth:`~energy_sim.cell.period.CellRobot.period_motion` (motion and loads).
+    """
+    import mujoco
+
+    root = _check_name(root, "root")
+    cell = setup.cell
+    names = [r.name for r in cell.robots]
+    plan = _cell_runs(study, runs, len(names))
+    mounts = _mounts(setup, names)
+    scenery = mujoco.MjModel.from_xml_path(str(mjcf_path("cell", "cell.xml")))
+    log_geometry(rec, f"{root}/scene", scenery, drawable_bodies(scenery))
+    energies = {}
+    for r in plan:
+        base = f"{root}/{r.name}"
+        betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(names)
+        totals, energies[r.name] = [], []
+        for k, robot in enumerate(cell.robots):
+            period = robot.period(betas[k], r.T_b_s, cell.timing)
+            motion, loads = robot.period_motion(betas[k], r.T_b_s, cell.timing)
+            cols = trace_columns(period.trace, axis_columns(motion, loads, period.trace))
+            _record_trace(rec, f"{base}/{robot.name}", cols, motion, columns, robot.name)
+            world = f"{base}/world/{robot.name}"
+            log_mount(rec, world, *mounts[k])
+            model = robot.robot.model
+            bodies = drawable_bodies(model)
+            log_geometry(rec, world, model, bodies)
+            adr = axis_indices(model).qpos
+            log_poses(rec, world, model, bodies, motion.t, motion.q, adr, pose_rate_hz)
+            totals.append((period.trace.t, period.trace.P_ac))
+            energies[r.name].append(period.E_J)
+        t, total = cell_total(totals)
+        s = Series("P_ac_W", "P_ac", f"{r.name} cell P_ac [W]", "W", TOTAL_COLOUR, True)
+        log_style(rec, f"{base}/P_ac", s)
+        _send(rec, f"{base}/P_ac", t, total)
+    _log_cell_summary(rec, root, plan, names, energies, study)
+    recorded = Recorded("welding_cell", root, tuple(r.name for r in plan), tuple(names))
+    if send_blueprint:
+        rec.send_blueprint(blueprint(recorded))
+    return recorded
+
+
+def record_axis(
+    rec: rr.RecordingStream,
+    setup: AxisSetup,
+    study: AxisStudy,
+    *,
+    root: str = "axis",
+    points: Sequence[str] = POINTS,
+    pose_rate_hz: float = POSE_RATE_HZ,
+    send_blueprint: bool = True,
+) -> Recorded:
+    """Record each test's profiles (out and back) at the simulated optimum and comparison point.
+
+    The round trip is the study's (:meth:`~energy_sim.axis.model.CartesianAxis.round_trip`
+    of :meth:`~energy_sim.axis.study.AxisSetup.profile` sampled at ``dt_s``),
+    the way back starting at T. In 3D each (kind, point) runs on its own
+    lane, 0.4 m apart.
+    """
+    root = _check_name(root, "root")
+    bad = [p for p in points if p not in POINTS]
+    if bad or not points:
+        raise ParameterError(f"points = {list(points)!r}: allowed: {', '.join(POINTS)}")
+    model = setup.axis.model
+    bodies = drawable_bodies(model)
+    adr = [model.jnt_qposadr[model.joint(JOINT_NAME).id]]
+    tests = {"test_T": study.test_T, "test_t1": study.test_t1}
+    kinds: list[str] = []
+    for test, results in tests.items():
+        for i, (kind, res) in enumerate(results.items()):
+            kinds += [kind] if kind not in kinds else []
+            for j, point in enumerate(points):
+                x = res.sim.x if point == "optimum" else res.compare_x
+                samples = setup.profile(test, kind, x).sample(setup.dt_s)
+                out, back = setup.axis.round_trip(samples)
+                t = np.concatenate([out.t, back.t + samples.t[-1]])
+                values = {
+                    col: np.concatenate([getattr(out, f), getattr(back, f)])
+                    for col, f in AXIS_PROFILE
+                }
+                base = f"{root}/{test}/{kind}/{point}"
+                colour = _KIND_COLOURS.get(kind, (90, 90, 90))
+                if point == "compare":
+                    colour = tuple(int(c + (255 - c) * 0.55) for c in colour)
+                label = f"{kind} {point}"
+                send_series(rec, base, t, values, label=label, step=False, colour=colour)
+                world = f"{base}/world"
+                log_mount(rec, world, (0.0, 0.4 * (i * len(points) + j), 0.0), 0.0)
+                log_geometry(rec, world, model, bodies)
+                q = values["position_m"][:, None]
+                log_poses(rec, world, model, bodies, t, q, adr, pose_rate_hz)
+    _log_text(rec, f"{root}/summary", _axis_summary(study, root))
+    recorded = Recorded("cartesian_axis", root, tuple(tests), tuple(kinds))
+    if send_blueprint:
+        rec.send_blueprint(blueprint(recorded))
+    return recorded
+
+
+def blueprint(recorded: Recorded) -> rrb.Blueprint:
+    """The layout the viewer opens on, for what a recorder logged.
+
+    * robot program: the robot in 3D and the energy ledger | power, DC bus,
+      motor torques, brake/chopper/process states;
+    * welding cell: one tab per run — the cell in 3D and the energy summary |
+      stacked power plots per robot and the cell total — and a ``compare`` tab
+      with every run's cell total, the energy bars and the summary;
+    * axis: one tab per test — the carriages in 3D and the summary | position,
+      velocity, current and power of every profile kind.
+
+    Every time plot is linked to the ``sim_time`` timeline.
+    """
+    import rerun.blueprint as rrb
+
+    r, link = recorded.root, rrb.TimeAxis(link="LinkToGlobal")
+
+    def plot(name: str, contents: list[str]) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(name=name, origin="/", contents=contents, axis_x=link)
+
+    def text(origin: str) -> rrb.TextDocumentView:
+        return rrb.TextDocumentView(name="energy summary", origin=origin)
+
+    if recorded.kind == "robot_program":
+        plots = [
+            plot("power [W]", [f"{r}/{p}" for p in POWER]),
+            plot("DC bus [V]", [f"{r}/U_dc"]),
+            plot("motor torque [N·m]", [f"{r}/A{i}/tau_m" for i in range(1, 7)]),
+            plot("states", [f"{r}/{b}" for b in ("gamma_br", "gamma_D", *STATE_BITS)]),
+        ]
+        left = rrb.Vertical(
+            rrb.Spatial3DView(name="robot", origin=f"{r}/world", line_grid=True),
+            text(f"{r}/summary"),
+            row_shares=[3, 2],
+        )
+        main = rrb.Horizontal(left, rrb.Vertical(*plots), column_shares=[2, 3])
+    elif recorded.kind == "welding_cell":
+        tabs = []
+        for run in recorded.runs:
+            b = f"{r}/{run}"
+            scene = rrb.Spatial3DView(
+                name=f"{run}: cell", origin=r, contents=[f"{r}/scene/**", f"{b}/world/**"]
+            )
+            power = [
+                plot(f"{run} {rb} power [W]", [f"{b}/{rb}/{p}" for p in POWER])
+                for rb in recorded.robots
+            ]
+            power.append(plot(f"{run} cell P_ac [W]", [f"{b}/P_ac"]))
+            left = rrb.Vertical(scene, text(f"{r}/summary"), row_shares=[3, 2])
+            tabs.append(rrb.Horizontal(left, rrb.Vertical(*power), column_shares=[2, 3], name=run))
+        bars = rrb.BarChartView(name="cell energy per run [kJ]", origin=f"{r}/summary/E_kJ")
+        compare = rrb.Vertical(
+            plot("cell P_ac of every run [W]", [f"{r}/{run}/P_ac" for run in recorded.runs]),
+            rrb.Horizontal(bars, text(f"{r}/summary")),
+            name="compare",
+        )
+        main = rrb.Tabs(*tabs, compare, active_tab=0)
+    else:  # cartesian_axis
+        tabs = []
+        for test in recorded.runs:
+            b = f"{r}/{test}"
+            kinds = [k for k in recorded.robots if test == "test_T" or k != "ruckig"]
+            plots = [
+                plot(f"{test} {q} [{u}]", [f"{b}/{k}/{p}/{q}" for k in kinds for p in POINTS])
+                for q, u in (
+                    ("position", "m"),
+                    ("velocity", "m/s"),
+                    ("current", "A"),
+                    ("power", "W"),
+                )
+            ]
+            scene = rrb.Spatial3DView(name=f"{test}: carriages", origin=b, line_grid=True)
+            left = rrb.Vertical(scene, text(f"{r}/summary"), row_shares=[2, 3])
+            tabs.append(rrb.Horizontal(left, rrb.Vertical(*plots), column_shares=[2, 3], name=test))
+        main = rrb.Tabs(*tabs, active_tab=0)
+    return rrb.Blueprint(main, rrb.TimePanel(timeline=TIMELINE), collapse_panels=False)
+
+
+def cell_total(traces: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Sum of piecewise-constant signals [(t (N_k,), P (N_k,))] on the union of their times.
+
+    Each row holds until that signal's next row; after its last row a signal
+    keeps its last value (the robot waits at home, brakes closed) until the
+    longest one ends. With equal period ends the total's ∫ equals the sum of
+    the robots' energies (Meike (42)).
+    """
+    t = np.unique(np.concatenate([tk for tk, _ in traces]))
+    total = np.zeros(len(t))
+    for tk, pk in traces:
+        total += np.asarray(pk)[np.clip(np.searchsorted(tk, t, side="right") - 1, 0, None)]
+    return t, total
+
+
+def _record_trace(rec, base: str, cols: dict, motion: Motion, columns, label: str) -> None:
+    """The selected trace columns and the process-state bits of one robot below ``base``."""
+    n_axes = sum(1 for c in cols if c.endswith("_P_m_W"))
+    values = {c: cols[c] for c in select_columns(cols, columns, n_axes)}
+    n = len(cols["t_s"])
+    for bit in STATE_BITS:
+        values[bit] = np.asarray(getattr(motion, bit)[:n], dtype=float)
+    send_series(rec, base, cols["t_s"], values, label=label)
+
+
+def _send(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
+    import rerun as rr
+
+    scalars = rr.Scalars.columns(scalars=np.ascontiguousarray(values, dtype=float))
+    rec.send_columns(path, indexes=[time_column(t)], columns=scalars)
+
+
+def _log_text(rec, path: str, markdown: str) -> None:
+    import rerun as rr
+
+    rec.log(path, rr.TextDocument(markdown, media_type="text/markdown"), static=True)
+
+
+def _check_name(name: str, what: str) -> str:
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ParameterError(
+            f"{what} = {name!r}: must be an entity path of letters, digits, '_', '-', '.' "
+            "parts joined by '/'"
+        )
+    return name
+
+
+def _cell_runs(study, runs, n_robots: int) -> list[CellRun]:
+    if runs is None:
+        runs = [s.name for s in STRATEGIES]
+    plan: list[CellRun] = []
+    for item in runs:
+        if isinstance(item, str):
+            if study is None:
+                raise ParameterError(f"runs: strategy {item!r} needs the study (its beta_opt)")
+            plan += strategy_runs(study, [item])
+        else:
+            plan.append(CellRun(*item))
+    seen = set()
+    for r in plan:
+        _check_name(r.name, "run name")
+        if "/" in r.name or r.name in seen:
+            raise ParameterError(
+                f"run name {r.name!r}: must be one path part, unique per recording"
+            )
+        seen.add(r.name)
+        if isinstance(r.beta, tuple) and len(r.beta) != n_robots:
+            raise ParameterError(
+                f"run {r.name}: beta = {r.beta!r}: give one value or one per robot ({n_robots})"
+            )
+    if not plan:
+        raise ParameterError("runs = []: give at least one run")
+    return plan
+
+
+def _mounts(setup: CellSetup, names: list[str]) -> list[tuple[tuple[float, ...], float]]:
+    """Base position [m] and yaw [deg] of each robot (a row 3 m apart if unknown)."""
+    if setup.placements is None:
+        return [((3.0 * k, 0.0, 0.0), 0.0) for k in range(len(names))]
+    by_name = {p.name: p for p in setup.placements}
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        raise ParameterError(f"placements: no placement for robots {missing}")
+    return [(by_name[n].pos_m, by_name[n].yaw_deg) for n in names]
+
+
+def _ledger_rows(L) -> list[tuple[str, float]]:
+    from energy_sim.report.robot import LEDGER_ROWS
+
+    return [(label, getattr(L, attr)) for label, attr in LEDGER_ROWS]
+
+
+def _log_cell_summary(rec, root, plan, names, energies, study) -> None:
+    """``<root>/summary``: energy per run and robot (text) and the cell's per run (bars)."""
+    import rerun as rr
+
+    first = plan[0].name
+    ref = sum(energies[first])
+    head = "| run | T_b [s] | " + " | ".join(f"{n} [kJ]" for n in names) + " | cell [kJ] |"
+    lines = [
+        f"# {root}: energy per period, runs {', '.join(r.name for r in plan)}",
+        "",
+        head,
+        "|---" * (len(names) + 3) + "|",
+    ]
+    for r in plan:
+        e = energies[r.name]
+        change = 100.0 * (sum(e) - ref) / ref
+        cells = " | ".join(f"{x / 1e3:.2f}" for x in e)
+        tail = "" if r.name == first else f" ({change:+.2f} % vs {first})"
+        lines.append(f"| {r.name} | {r.T_b_s:g} | {cells} | {sum(e) / 1e3:.2f}{tail} |")
+    lines += ["", "Overrides beta of the move home per run:"]
+    for r in plan:
+        betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(names)
+        lines.append(
+            f"* {r.name}: " + ", ".join(f"{n} {b:.4f}" for n, b in zip(names, betas, strict=True))
+        )
+    if study is not None:
+        lines += [
+            "",
+            f"Study: t_gc = {study.t_gc_s:.2f} s, t_t = {study.t_t_s:.2f} s; cell change vs O1:",
+        ]
+        lines.append(
+            ", ".join(f"{s.name} {study.cell_change_pct(s.name):+.2f} %" for s in STRATEGIES[1:])
+        )
+    _log_text(rec, f"{root}/summary", "\n".join(lines))
+    bars = np.array([sum(energies[r.name]) / 1e3 for r in plan])
+    rec.log(f"{root}/summary/E_kJ", rr.BarChart(bars), static=True)
+
+
+def _axis_summary(study: AxisStudy, root: str) -> str:
+    accounting = "signed (regenerative)" if study.regenerative else "positive only"
+    lines = [
+        f"# {root}: energy per round trip, L = {study.L_m:g} m, {accounting}",
+        "",
+        "| test | profile | optimum | E sim [J] | E closed form [J] | compare | E compare [J] "
+        "| saving |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for test, results in (("T [s]", study.test_T), ("t1/T", study.test_t1)):
+        for kind, res in results.items():
+            closed = f"{res.closed.E_J:.2f}" if res.closed is not None else "—"
+            lines.append(
+                f"| {test} | {kind} | {res.sim.x:.4f} | {res.sim.E_J:.2f} | {closed} | "
+                f"{res.compare_x:.4f} | {res.compare_sim_J:.2f} | {res.reduction_pct():.1f} % |"
+            )
+    return "\n".join(lines)

@@ -1,0 +1,565 @@
+"""Rerun recordings, read back with rerun's own reader: values, time stamps, 3D, blueprint.
+
+The recordings are written by the command line (axis, cell) and by the
+Python API (robot program, a β sweep of the cell); every check compares what
+the installed rerun-sdk reads from the .rrd file with arrays simulated again
+in the test — bit for bit, on the exact integer-nanosecond time stamps.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+from conftest import assert_close
+
+rr = pytest.importorskip("rerun")
+from rerun.chunk import RrdReader  # noqa: E402
+
+from energy_sim.cell.layout import build_cell_model  # noqa: E402
+from energy_sim.cli import main  # noqa: E402
+from energy_sim.exceptions import ParameterError  # noqa: E402
+from energy_sim.report import rerun as rec_mod  # noqa: E402
+from energy_sim.report.recording import RecordingOutput  # noqa: E402
+from energy_sim.report.rerun import (  # noqa: E402
+    CellRun,
+    beta_sweep,
+    cell_total,
+    record_cell,
+    record_robot,
+)
+from energy_sim.report.rerun_scene import body_poses, frame_indices  # noqa: E402
+from energy_sim.report.rerun_series import time_ns  # noqa: E402
+from energy_sim.robot.kr210 import axis_indices  # noqa: E402
+from energy_sim.scenario import build, load_scenario  # noqa: E402
+
+NO_DISPLAY = {"DISPLAY": None, "WAYLAND_DISPLAY": None}
+
+
+class Recording:
+    """The chunks of a .rrd file by entity path (rerun's ``RrdReader``)."""
+
+    def __init__(self, path: Path) -> None:
+        reader = RrdReader(path)
+        self.blueprints = reader.blueprints()
+        self.chunks = defaultdict(list)
+        for chunk in reader.stream().to_chunks():
+            self.chunks[chunk.entity_path.lstrip("/")].append(chunk)
+        self.blueprint = defaultdict(list)
+        for store in self.blueprints:
+            for chunk in reader.stream(store=store).to_chunks():
+                self.blueprint[chunk.entity_path.lstrip("/")].append(chunk.to_record_batch())
+
+    def column(self, path: str, component: str, static: bool = False) -> tuple:
+        """(time stamps [ns] or None, values) of one component, rows in time order."""
+        times, values = [], []
+        for chunk in self.chunks[path]:
+            if chunk.is_static != static:
+                continue
+            batch = chunk.to_record_batch()
+            if component not in batch.column_names:
+                continue
+            values += batch.column(component).to_pylist()
+            if not static:
+                times.append(batch.column("sim_time").cast("int64").to_numpy())
+        assert values, f"{path}: no {component} ({'static' if static else 'temporal'})"
+        if static:
+            return None, values
+        t = np.concatenate(times)
+        order = np.argsort(t, kind="stable")
+        return t[order], [values[i] for i in order]
+
+    def scalars(self, path: str) -> tuple[np.ndarray, np.ndarray]:
+        t, v = self.column(path, "Scalars:scalars")
+        assert all(len(x) == 1 for x in v)
+        return t, np.array([x[0] for x in v])
+
+    def style(self, path: str) -> dict:
+        """The static components of an entity as {component: first value}."""
+        out = {}
+        for chunk in self.chunks[path]:
+            if chunk.is_static:
+                batch = chunk.to_record_batch()
+                for name in batch.column_names:
+                    if name != "rerun.controls.RowId":
+                        out[name] = batch.column(name).to_pylist()[0]
+        return out
+
+    def views(self) -> dict[str, tuple[str, str, list[str]]]:
+        """Blueprint views: {display name: (class, origin, contents)}."""
+        out, contents = {}, {}
+        for path, batches in self.blueprint.items():
+            for b in batches:
+                if "ViewContents:query" in b.column_names:
+                    contents[path.rsplit("/", 1)[0]] = b.column("ViewContents:query").to_pylist()[0]
+        for path, batches in self.blueprint.items():
+            for b in batches:
+                if "ViewBlueprint:class_identifier" in b.column_names:
+                    name = b.column("ViewBlueprint:display_name").to_pylist()[0][0]
+                    kind = b.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+                    origin = b.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+                    out[name] = (kind, origin, contents.get(path, []))
+        return out
+
+    def tabs(self) -> list[str]:
+        return [
+            b.column("ContainerBlueprint:display_name").to_pylist()[0][0]
+            for batches in self.blueprint.values()
+            for b in batches
+            if "ContainerBlueprint:display_name" in b.column_names
+        ]
+
+
+def _run_cli(args: list[str]) -> int:
+    return main([*args, "--quiet"])
+
+
+# --- the axis, recorded by the command line ------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def axis_cli(repo_root, tmp_path_factory):
+    base = tmp_path_factory.mktemp("axis_rec")
+    rrd = base / "axis.rrd"
+    scenario = repo_root / "scenarios" / "cartesian_axis.yaml"
+    assert _run_cli([str(scenario), "--out", str(base / "out"), "--rerun", str(rrd)]) == 0
+    setup = build(load_scenario(scenario))
+    return Recording(rrd), setup, setup.run()
+
+
+def test_axis_profiles_equal_the_simulation(axis_cli):
+    recording, setup, study = axis_cli
+    checked = 0
+    for test, results in (("test_T", study.test_T), ("test_t1", study.test_t1)):
+        for kind, res in results.items():
+            for point, x in (("optimum", res.sim.x), ("compare", res.compare_x)):
+                samples = setup.profile(test, kind, x).sample(setup.dt_s)
+                out, back = setup.axis.round_trip(samples)
+                t = np.concatenate([out.t, back.t + samples.t[-1]])
+                base = f"axis/{test}/{kind}/{point}"
+                for entity, field in (
+                    ("position", "q"),
+                    ("velocity", "qd"),
+                    ("current", "current_A"),
+                    ("power", "power_W"),
+                ):
+                    stamps, values = recording.scalars(f"{base}/{entity}")
+                    np.testing.assert_array_equal(stamps, np.round(t * 1e9).astype(np.int64))
+                    expected = np.concatenate([getattr(out, field), getattr(back, field)])
+                    np.testing.assert_array_equal(values, expected, err_msg=f"{base}/{entity}")
+                    checked += 1
+                # the recorded power integrates to the study's round-trip energy (Carabin (4))
+                if point == "optimum":
+                    _, power = recording.scalars(f"{base}/power")
+                    e = np.trapezoid(power[: len(out.t)], out.t) + np.trapezoid(
+                        power[len(out.t) :], back.t
+                    )
+                    assert e == pytest.approx(res.sim.E_J, rel=1e-12)
+    assert checked == 4 * 2 * 5  # Test T: 3 kinds, Test t1: 2 kinds, 2 points each
+
+
+def test_axis_time_stamps_are_rounded_not_truncated(axis_cli):
+    """0.003 s is 3 000 000 ns (rerun's float seconds would truncate to 2 999 999)."""
+    recording, setup, study = axis_cli
+    stamps, _ = recording.scalars("axis/test_t1/cycloidal/optimum/power")
+    samples = setup.profile("test_t1", "cycloidal", study.test_t1["cycloidal"].sim.x)
+    t = samples.sample(setup.dt_s).t
+    k = int(np.argmin(np.abs(t - 0.003)))
+    assert stamps[k] == round(t[k] * 1e9)
+    assert time_ns(np.array([0.003, 1.0 / 3.0])).tolist() == [3_000_000, 333_333_333]
+
+
+def test_axis_3d_carriage_and_blueprint(axis_cli):
+    recording, setup, study = axis_cli
+    model = setup.axis.model
+    # the rail is static, the carriage moves along x with the recorded position
+    rail = recording.style("axis/test_T/cycloidal/optimum/world/base/boxes")
+    geom = model.geom("rail").id
+    np.testing.assert_allclose(rail["Boxes3D:half_sizes"], [model.geom_size[geom]], rtol=1e-6)
+    stamps, moves = recording.column(
+        "axis/test_T/cycloidal/optimum/world/carriage", "Transform3D:translation"
+    )
+    samples = setup.profile("test_T", "cycloidal", study.test_T["cycloidal"].sim.x).sample(
+        setup.dt_s
+    )
+    out, back = setup.axis.round_trip(samples)
+    t = np.concatenate([out.t, back.t + samples.t[-1]])
+    q = np.concatenate([out.q, back.q])
+    frames = frame_indices(t)
+    np.testing.assert_array_equal(stamps, np.round(t[frames] * 1e9).astype(np.int64))
+    x0 = model.body("carriage").pos[0]
+    # positions are float32 in rerun (Transform3D): 1e-7 relative
+    np.testing.assert_allclose([m[0][0] for m in moves], x0 + q[frames], rtol=0, atol=1e-8)
+    views = recording.views()
+    assert views["test_T power [W]"][0] == "TimeSeries"
+    assert "axis/test_T/ruckig/optimum/power" in views["test_T power [W]"][2]
+    assert views["test_T: carriages"][:2] == ("3D", "axis/test_T")
+    assert views["energy summary"][:2] == ("TextDocument", "axis/summary")
+    assert sorted(recording.tabs()) == ["test_T", "test_t1"]
+
+
+# --- the welding cell, recorded by the command line -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def cell_cli(repo_root, tmp_path_factory):
+    base = tmp_path_factory.mktemp("cell_rec")
+    rrd = base / "cell.rrd"
+    scenario = repo_root / "scenarios" / "welding_cell.yaml"
+    assert _run_cli([str(scenario), "--out", str(base / "out"), "--rerun", str(rrd)]) == 0
+    loaded = load_scenario(scenario)
+    setup = build(loaded)
+    return Recording(rrd), setup, setup.run(), loaded
+
+
+def _period(setup, study, k: int, strategy: str):
+    e = study.robots[k].runs[strategy]
+    robot, timing = setup.cell.robots[k], setup.cell.timing
+    return robot.period(e.beta, e.T_b_s, timing), robot.period_motion(e.beta, e.T_b_s, timing)
+
+
+@pytest.mark.parametrize(
+    ("strategy", "k", "entity", "expected"),
+    [
+        ("O6", 1, "P_ac", lambda tr, m: tr.P_ac),
+        ("O6", 1, "A2/tau_m", lambda tr, m: tr.tau_m[:, 1]),
+        ("O6", 1, "gamma_br", lambda tr, m: tr.gamma_br),
+        ("O6", 3, "U_dc", lambda tr, m: tr.U_dc),
+        ("O6", 3, "A6/P_Cu", lambda tr, m: tr.P_Cu[:, 5]),
+        ("O1", 0, "P_D", lambda tr, m: tr.P_D),
+        ("O1", 2, "A3/omega_m", lambda tr, m: tr.omega_m[:, 2]),
+        ("O1", 2, "APPL_RUN", lambda tr, m: m.APPL_RUN[: len(tr.t)]),
+        ("O1", 2, "STOPPED", lambda tr, m: m.STOPPED[: len(tr.t)]),
+    ],
+)
+def test_cell_traces_equal_the_simulation(cell_cli, strategy, k, entity, expected):
+    recording, setup, study, _ = cell_cli
+    period, (motion, _) = _period(setup, study, k, strategy)
+    name = setup.cell.robots[k].name
+    stamps, values = recording.scalars(f"cell/{strategy}/{name}/{entity}")
+    np.testing.assert_array_equal(stamps, np.round(period.trace.t * 1e9).astype(np.int64))
+    np.testing.assert_array_equal(values, np.asarray(expected(period.trace, motion), dtype=float))
+
+
+def test_cell_total_integrates_to_the_cell_energy(cell_cli):
+    """∫ cell P_ac dt over the period = Σ_k E_k (Meike (42)), per recorded strategy."""
+    recording, setup, study, _ = cell_cli
+    for strategy in ("O1", "O6"):
+        stamps, total = recording.scalars(f"cell/{strategy}/P_ac")
+        periods = [_period(setup, study, k, strategy)[0] for k in range(4)]
+        t = np.unique(np.concatenate([p.trace.t for p in periods]))  # every robot's rows
+        np.testing.assert_array_equal(stamps, np.round(t * 1e9).astype(np.int64))
+        end = max(p.period_s for p in periods)
+        assert all(p.period_s == pytest.approx(end, abs=1e-9) for p in periods)
+        energy = float(np.sum(total * np.diff(np.append(t, end))))
+        assert energy == pytest.approx(study.cell_energy_J(strategy), rel=1e-12)
+    assert "cell/O2/P_ac" not in recording.chunks  # only the scenario's trace strategies
+
+
+def test_cell_styles_units_and_summary(cell_cli):
+    recording, *_ = cell_cli
+    style = recording.style("cell/O6/R2/A2/tau_m")
+    assert style["SeriesLines:names"] == ["R2 A2 tau_m [N·m]"]
+    assert style["unit"] == ["N·m"] and style["column"] == ["A2_tau_m_Nm"]
+    assert style["SeriesLines:interpolation_mode"] == [2]  # StepAfter: rows hold until the next
+    assert recording.style("cell/O1/R1/P_ac")["SeriesLines:names"] == ["R1 P_ac [W]"]
+    assert recording.style("cell/O1/P_ac")["SeriesLines:names"] == ["O1 cell P_ac [W]"]
+    (text,) = recording.style("cell/summary")["TextDocument:text"]
+    assert "| O6 | 0.1 |" in text and "cell [kJ]" in text
+    _, bars = recording.column("cell/summary/E_kJ", "BarChart:values", static=True)
+    assert bars  # one bar per recorded run
+
+
+def test_cell_3d_scene_and_robot_poses(cell_cli):
+    recording, setup, study, scenario = cell_cli
+    # static car body and skid, from mjcf/cell/cell.xml
+    car = recording.style("cell/scene/car_body/boxes")
+    assert car["Boxes3D:labels"] == ["car_lower", "car_cabin"]
+    skid = recording.style("cell/scene/skid/boxes")
+    assert len(skid["Boxes3D:half_sizes"]) == 6
+    # every robot in every run: base pose (static) and its links over time
+    placements = {p.name: p for p in scenario.spec.placements()}
+    cell_model = build_cell_model(tuple(placements.values()), with_static_parts=False)
+    data = mujoco.MjData(cell_model)
+    for strategy, k in (("O6", 1), ("O1", 3)):
+        name = setup.cell.robots[k].name
+        mount = recording.style(f"cell/{strategy}/world/{name}")
+        np.testing.assert_allclose(mount["Transform3D:translation"][0], placements[name].pos_m)
+        caps = recording.style(f"cell/{strategy}/world/{name}/link_2/capsules")
+        model = setup.cell.robots[k].robot.model
+        arm = model.geom("link_2_arm").id
+        assert caps["Capsules3D:lengths"][caps["Capsules3D:labels"].index("link_2_arm")] == (
+            pytest.approx(2 * model.geom_size[arm][1], rel=1e-6)
+        )
+        _, (motion, _) = _period(setup, study, k, strategy)
+        stamps, pos = recording.column(
+            f"cell/{strategy}/world/{name}/link_6", "Transform3D:translation"
+        )
+        frames = frame_indices(motion.t)
+        np.testing.assert_array_equal(stamps, np.round(motion.t[frames] * 1e9).astype(np.int64))
+        # decimated to at most 30 Hz, never leaving a gap longer than 1/30 s + a sample step
+        assert len(frames) <= 30 * motion.t[-1] + 2 and len(frames) < len(motion.t) / 10
+        assert np.diff(motion.t[frames]).max() <= 1 / 30 + np.diff(motion.t).max() + 1e-12
+        # cross-check against the composed cell: mount ∘ robot-model pose = cell-model pose
+        f = len(frames) // 2
+        idx = axis_indices(cell_model, f"{name}/")
+        data.qpos[idx.qpos] = motion.q[frames[f]]
+        mujoco.mj_kinematics(cell_model, data)
+        yaw = math.radians(placements[name].yaw_deg)
+        rot = np.array(
+            [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+        )
+        world = rot @ np.array(pos[f][0]) + np.array(placements[name].pos_m)
+        # float32 positions (rerun) at ~4 m from the origin: 1e-6 m
+        assert_close(world, data.body(f"{name}/link_6").xpos, rtol=0, atol=1e-6, what="link_6")
+
+
+def test_cell_blueprint(cell_cli):
+    recording, *_ = cell_cli
+    assert len(recording.blueprints) == 1
+    views = recording.views()
+    kind, origin, contents = views["O6: cell"]
+    assert (kind, origin) == ("3D", "cell")
+    assert contents == ["cell/scene/**", "cell/O6/world/**"]
+    kind, _, contents = views["O6 R3 power [W]"]
+    assert kind == "TimeSeries" and "cell/O6/R3/P_ac" in contents and "cell/O6/R3/P_D" in contents
+    assert views["cell P_ac of every run [W]"][2] == ["cell/O1/P_ac", "cell/O6/P_ac"]
+    assert views["cell energy per run [kJ]"][:2] == ("BarChart", "cell/summary/E_kJ")
+    assert sorted(recording.tabs()) == ["O1", "O6", "compare"]
+
+
+# --- the Python API: a robot program and a β sweep of the cell ------------------------
+
+
+@pytest.fixture(scope="module")
+def robot_rec(repo_root, tmp_path_factory):
+    setup = build(load_scenario(repo_root / "scenarios" / "kr210_spot_welding.yaml"))
+    run = setup.run()
+    path = tmp_path_factory.mktemp("robot_rec") / "robot.rrd"
+    rec = rr.RecordingStream("energy_sim_test")
+    rec.save(path)
+    recorded = record_robot(rec, setup, run, columns=["P_ac_W", "U_dc_V", "A2_q_rad"])
+    rec.flush()
+    rec.disconnect()
+    return Recording(path), setup, run, recorded
+
+
+def test_robot_api_records_the_chosen_columns(robot_rec):
+    recording, _, run, recorded = robot_rec
+    assert recorded == rec_mod.Recorded("robot_program", "robot")
+    stamps, values = recording.scalars("robot/A2/q")
+    np.testing.assert_array_equal(values, run.motion.q[: len(run.trace.t), 1])
+    np.testing.assert_array_equal(stamps, np.round(run.trace.t * 1e9).astype(np.int64))
+    np.testing.assert_array_equal(recording.scalars("robot/U_dc")[1], run.trace.U_dc)
+    assert recording.style("robot/A2/q")["SeriesLines:names"] == ["A2 q [rad]"]
+    assert "robot/P_rec" not in recording.chunks  # not asked for
+    np.testing.assert_array_equal(recording.scalars("robot/IN_HOME")[1], run.motion.IN_HOME[:-1])
+    (text,) = recording.style("robot/summary")["TextDocument:text"]
+    assert f"{run.ledger.E_ac_J / 1e3:.3f} kJ from the grid" in text
+
+
+def test_robot_poses_are_forward_kinematics(robot_rec):
+    recording, setup, run, _ = robot_rec
+    model = setup.robot.model
+    frames = frame_indices(run.motion.t)
+    pos, quat = body_poses(
+        model, [model.body("link_4").id], run.motion.q[frames], axis_indices(model).qpos
+    )
+    stamps, t = recording.column("robot/world/link_4", "Transform3D:translation")
+    _, q = recording.column("robot/world/link_4", "Transform3D:quaternion")
+    np.testing.assert_array_equal(stamps, np.round(run.motion.t[frames] * 1e9).astype(np.int64))
+    np.testing.assert_allclose(np.array([x[0] for x in t]), pos[:, 0], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(np.array([x[0] for x in q]), quat[:, 0], rtol=0, atol=1e-7)
+    # the base is welded to the world: one static pose
+    assert recording.style("robot/world/base")["Transform3D:translation"] == [[0.0, 0.0, 0.0]]
+    # at the home pose the flange sits where MuJoCo puts it (independent forward kinematics)
+    d = mujoco.MjData(model)
+    d.qpos[axis_indices(model).qpos] = run.motion.q[0]
+    mujoco.mj_kinematics(model, d)
+    assert_close(t[0][0], d.body("link_4").xpos, rtol=0, atol=1e-6, what="link_4 at t = 0")
+
+
+def test_cell_beta_sweep_api(cell_cli, tmp_path):
+    _, setup, _, _ = cell_cli
+    path = tmp_path / "sweep.rrd"
+    rec = rr.RecordingStream("energy_sim_test")
+    rec.save(path)
+    runs = beta_sweep([0.7, 1.0], 5.0)
+    recorded = record_cell(rec, setup, None, runs, columns=["P_ac_W"], pose_rate_hz=10.0)
+    rec.flush()
+    rec.disconnect()
+    assert recorded.runs == ("beta_0.7", "beta_1") and recorded.robots == ("R1", "R2", "R3", "R4")
+    recording = Recording(path)
+    robot = setup.cell.robots[2]
+    period = robot.period(0.7, 5.0, setup.cell.timing)
+    np.testing.assert_array_equal(recording.scalars("cell/beta_0.7/R3/P_ac")[1], period.trace.P_ac)
+    stamps, _ = recording.column("cell/beta_1/world/R3/link_1", "Transform3D:quaternion")
+    assert 9 <= len(stamps) / period.period_s <= 11  # 10 Hz poses
+    views = recording.views()
+    assert views["beta_0.7 cell P_ac [W]"][2] == ["cell/beta_0.7/P_ac"]
+
+
+def test_cell_run_errors(cell_cli):
+    _, setup, study, _ = cell_cli
+    rec = rr.RecordingStream("energy_sim_test")  # no sink: nothing is written
+    with pytest.raises(ParameterError, match="runs: strategy 'O6' needs the study"):
+        record_cell(rec, setup, None, ["O6"])
+    with pytest.raises(ParameterError, match="runs: 'O7' is not a strategy; allowed: O1, O2"):
+        record_cell(rec, setup, study, ["O7"])
+    with pytest.raises(ParameterError, match="run name 'O1': must be one path part, unique"):
+        record_cell(rec, setup, study, ["O1", CellRun("O1", 1.0, 20.0)])
+    with pytest.raises(ParameterError, match=r"run x: beta = \(1.0, 1.0\): give one value or one"):
+        record_cell(rec, setup, study, [CellRun("x", (1.0, 1.0), 5.0)])
+    with pytest.raises(ParameterError, match="run name = 'a b': must be an entity path"):
+        record_cell(rec, setup, study, [CellRun("a b", 1.0, 5.0)])
+    with pytest.raises(ParameterError, match=r"columns = \['P_xx_W'\]: not trace columns"):
+        record_cell(rec, setup, study, ["O1"], columns=["P_xx_W"])
+
+
+def test_cell_total_of_step_signals():
+    t, total = cell_total(
+        [
+            (np.array([0.0, 1.0, 3.0]), np.array([1.0, 2.0, 3.0])),
+            (np.array([0.0, 2.0]), np.array([10.0, 20.0])),
+        ]
+    )
+    np.testing.assert_array_equal(t, [0.0, 1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(total, [11.0, 12.0, 22.0, 23.0])
+
+
+def test_frame_indices():
+    t = np.concatenate([np.arange(0, 1, 1e-3), 1 + np.arange(0, 2, 0.05)])
+    idx = frame_indices(t, 30.0)
+    assert idx[0] == 0 and idx[-1] == len(t) - 1 and np.all(np.diff(idx) > 0)
+    assert abs(len(idx) - 30 * t[-1]) <= 30 * 0.05 * 40  # 30 Hz, coarser where t is coarser
+    with pytest.raises(ParameterError, match=r"pose_rate_hz = 0\.0 Hz: must be > 0"):
+        frame_indices(t, 0.0)
+
+
+# --- the command line: flags, paths, atomic files, no rerun without them --------------
+
+
+def test_rerun_is_not_imported_without_the_flags(repo_root, tmp_path):
+    code = (
+        "import sys\nfrom energy_sim.cli import main\n"
+        f"rc = main([{str(repo_root / 'scenarios' / 'cartesian_axis.yaml')!r}, '--out', "
+        f"{str(tmp_path / 'out')!r}, '--quiet'{{extra}}])\n"
+        "print(rc, 'rerun' in sys.modules, 'rerun_bindings' in sys.modules)"
+    )
+    plain = subprocess.run(
+        [sys.executable, "-c", code.format(extra="")], capture_output=True, text=True, check=True
+    )
+    assert plain.stdout.strip().splitlines()[-1] == "0 False False"
+    rrd = tmp_path / "a.rrd"
+    flagged = subprocess.run(
+        [sys.executable, "-c", code.format(extra=f", '--rerun', {str(rrd)!r}")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert flagged.stdout.strip().splitlines()[-1] == "0 True True" and rrd.is_file()
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda d: d / "nope" / "x.rrd", "--rerun {p}: folder {d}/nope does not exist"),
+        (lambda d: d, "--rerun {p}: is a folder; give a file name ending in .rrd"),
+        (lambda d: d / "x.txt", "--rerun {p}: must be a file name ending in .rrd"),
+        (
+            lambda d: d / "out" / "sub" / "x.rrd",
+            "--rerun {p}: inside the output folder {d}/out but not directly in it",
+        ),
+    ],
+)
+def test_bad_recording_paths_exit_2_before_any_work(repo_root, tmp_path, capsys, make, message):
+    (tmp_path / "out").mkdir()
+    p = make(tmp_path)
+    scenario = repo_root / "scenarios" / "welding_cell.yaml"  # would take seconds to compute
+    rc = main([str(scenario), "--out", str(tmp_path / "out"), "--rerun", str(p), "--quiet"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(
+        "energy-sim: error: " + message.format(p=p, d=tmp_path)
+    )
+    assert list((tmp_path / "out").iterdir()) == []  # nothing computed, nothing written
+
+
+def test_recording_in_the_run_folder_belongs_to_the_run(repo_root, tmp_path, capsys):
+    out = tmp_path / "out"
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    for _ in range(2):  # a second run replaces the first one's files, recording included
+        assert main([scenario, "--out", str(out), "--rerun", str(out / "run.rrd"), "--quiet"]) == 0
+    marker = (out / ".energy_sim_run").read_text().splitlines()
+    assert "run.rrd" in marker
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == [".energy_sim_run"]
+    assert Recording(out / "run.rrd").scalars("axis/test_T/cycloidal/optimum/power")[1].size
+    assert f"wrote {out / 'run.rrd'}" in capsys.readouterr().out
+
+
+def test_failed_recording_leaves_no_file_and_no_run(repo_root, tmp_path, monkeypatch, capsys):
+    rrd = tmp_path / "x.rrd"
+    rrd.write_bytes(b"an earlier recording")
+
+    def broken(rec, setup, study, **kwargs):
+        rec.log("axis/partial", rr.Scalars(1.0))
+        raise ParameterError("recording failed half-way")
+
+    monkeypatch.setattr(rec_mod, "record_axis", broken)
+    out = tmp_path / "out"
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    assert main([scenario, "--out", str(out), "--rerun", str(rrd), "--quiet"]) == 2
+    assert "recording failed half-way" in capsys.readouterr().err
+    assert rrd.read_bytes() == b"an earlier recording"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.rrd"]  # no temp file, no run folder
+
+
+def test_spawn_without_a_display(repo_root, tmp_path, monkeypatch, capsys):
+    for name in NO_DISPLAY:
+        monkeypatch.delenv(name, raising=False)
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    rrd = tmp_path / "a.rrd"
+    assert (
+        main([scenario, "--out", str(tmp_path / "o1"), "--rerun", str(rrd), "--spawn", "--quiet"])
+        == 0
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "energy-sim: warning: --spawn: cannot open a rerun viewer (no display: DISPLAY and "
+        f"WAYLAND_DISPLAY are unset); open the recording with `rerun {rrd}`"
+    ]
+    assert rrd.is_file()
+    assert main([scenario, "--out", str(tmp_path / "o2"), "--spawn", "--quiet"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "energy-sim: warning: --spawn: cannot open a rerun viewer (no display: DISPLAY and "
+        "WAYLAND_DISPLAY are unset); nothing is recorded"
+    ]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.rrd", "o1", "o2"]
+
+
+def test_recording_output_checks(tmp_path, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":0")
+    out = RecordingOutput.check(tmp_path / "r.rrd", True, tmp_path / "out")
+    assert out.path == tmp_path.resolve() / "r.rrd" and not out.in_run_folder
+    assert out.spawn is (out.warning is None)
+    inside = RecordingOutput.check(tmp_path / "out" / "r.rrd", False, tmp_path / "out")
+    assert inside.in_run_folder and inside.warning is None
+
+
+def test_welding_cell_scenario_key_traces_format(repo_root, tmp_path):
+    data = yaml.safe_load((repo_root / "scenarios" / "welding_cell.yaml").read_text())
+    data["traces_format"] = "xlsx"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(
+        Exception, match=r"traces_format = 'xlsx': input should be 'parquet' or 'csv'"
+    ):
+        load_scenario(bad)
