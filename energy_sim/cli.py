@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -37,14 +38,14 @@ def run_cartesian_axis(
     progress = None if quiet else (lambda msg: print(f"  solving {msg} ...", file=sys.stderr))
     study = setup.run(progress)
     report = format_table(study, scenario.spec.reference)
-    with atomic_output_dir(out_dir) as tmp:
+    with atomic_output_dir(out_dir) as tmp, _stream(recording, tmp, scenario.name) as rec:
+        if rec is not None:
+            from energy_sim.report.rerun import record_axis
+
+            record_axis(rec, setup, study)
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_figures(study, tmp)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
-        if recording is not None:
-            from energy_sim.report.rerun import record_axis
-
-            recording.write(tmp, lambda rec: record_axis(rec, setup, study), scenario.name)
     return report
 
 
@@ -58,16 +59,16 @@ def run_robot_program(
     run = setup.run()
     peak = setup.robot.motor_peak_torque_Nm()
     report = format_report(run, peak)
-    with atomic_output_dir(out_dir) as tmp:
+    with atomic_output_dir(out_dir) as tmp, _stream(recording, tmp, scenario.name) as rec:
+        if rec is not None:
+            from energy_sim.report.rerun import record_robot
+
+            record_robot(rec, setup, run)
         fmt = scenario.spec.traces_format
         write_json(tmp / "results.json", results_dict(run, scenario.name, peak, fmt))
         write_outputs(run, tmp, fmt)
         write_figure(run, tmp / "power.png")
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
-        if recording is not None:
-            from energy_sim.report.rerun import record_robot
-
-            recording.write(tmp, lambda rec: record_robot(rec, setup, run), scenario.name)
     return report
 
 
@@ -112,18 +113,17 @@ def run_welding_cell(
     k = int(np.argmin(cell.timing.beta_min))
     betas = np.linspace(cell.timing.beta_min[k], 1.0, 25)
     rows = {T: decomposition(cell, k, betas, T) for T in BRAKE_DELAYS_S}
-    with atomic_output_dir(out_dir) as tmp:
+    with atomic_output_dir(out_dir) as tmp, _stream(recording, tmp, scenario.name) as rec:
+        if rec is not None:  # the strategies of the trace files (none: O1-O6)
+            from energy_sim.report.rerun import record_cell
+
+            record_cell(rec, setup, study, list(spec.traces) or None)
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_tables_csv(study, tmp)
         write_figures(study, tmp)
         write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
         write_traces(study, cell, spec.traces, tmp, spec.traces_format)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
-        if recording is not None:  # the strategies of the trace files (none: O1-O6)
-            from energy_sim.report.rerun import record_cell
-
-            runs = list(spec.traces) or None
-            recording.write(tmp, lambda rec: record_cell(rec, setup, study, runs), scenario.name)
     return report
 
 
@@ -180,6 +180,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if recording is not None and recording.path is not None:
         print(f"wrote {recording.path} (open it with: rerun {recording.path})")
     return EXIT_OK
+
+
+def _stream(recording: RecordingOutput | None, run_dir: Path, name: str):
+    """The recording stream of a job (None without ``--rerun``/``--spawn``), finished on exit.
+
+    Recording first lets rerun encode and write in its threads while the job
+    writes its other outputs.
+    """
+    return recording.stream(run_dir, name) if recording is not None else nullcontext()
 
 
 def _recording(path: Path | None, spawn: bool, out_dir: Path) -> RecordingOutput | None:

@@ -20,7 +20,8 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -77,35 +78,41 @@ class RecordingOutput:
             raise OutputError(f"--rerun {shown}: folder {parent} is not writable")
         return cls(path, spawn and warning is None, False, warning)
 
-    def write(self, run_dir: Path, record: Callable[[rr.RecordingStream], Any], name: str) -> None:
-        """Run ``record(rec)`` on a fresh stream into the file and/or a new viewer.
+    @contextmanager
+    def stream(self, run_dir: Path, name: str) -> Iterator[rr.RecordingStream | None]:
+        """A fresh recording stream into the file and/or a new viewer, finished on exit.
 
-        ``run_dir``: the temporary folder of the run's outputs (for a path in
-        the run folder); ``name``: the recording's name (the scenario's).
+        Log into it inside the block; on exit the stream is flushed and closed
+        and the file renamed into place (on an error: removed). Whatever else
+        the block does overlaps with rerun encoding and writing what was
+        logged, in its own threads. Yields None if there is nowhere to record
+        (``--spawn`` alone and no viewer could start). ``run_dir``: the
+        temporary folder of the run's outputs (for a path in the run folder);
+        ``name``: the recording's name (the scenario's).
         """
         import rerun as rr
 
-        rec = rr.RecordingStream(APPLICATION_ID)
         target = run_dir / self.path.name if self.in_run_folder and self.path else self.path
         viewer = self._spawn_viewer(rr) if self.spawn else None
-        if target is None:  # viewer only
-            if viewer is not None:
-                rec.set_sinks(viewer)
-                self._record(rec, record, name)
+        if target is None and viewer is None:
+            yield None
             return
-        with atomic_path(target) as tmp:
-            sinks = [rr.FileSink(str(tmp))] + ([viewer] if viewer is not None else [])
-            rec.set_sinks(*sinks)
-            self._record(rec, record, name)
+        rec = rr.RecordingStream(APPLICATION_ID)
+        with atomic_path(target) if target is not None else nullcontext() as tmp:
+            sinks = [rr.FileSink(str(tmp))] if tmp is not None else []
+            rec.set_sinks(*sinks, *([viewer] if viewer is not None else []))
+            try:
+                rec.send_recording_name(name)
+                yield rec
+                rec.flush()
+            finally:
+                rec.disconnect()
 
-    @staticmethod
-    def _record(rec: rr.RecordingStream, record: Callable, name: str) -> None:
-        try:
-            rec.send_recording_name(name)
-            record(rec)
-            rec.flush()
-        finally:
-            rec.disconnect()
+    def write(self, run_dir: Path, record: Callable[[rr.RecordingStream], Any], name: str) -> None:
+        """``record(rec)`` into a :meth:`stream` (nothing if there is nowhere to record)."""
+        with self.stream(run_dir, name) as rec:
+            if rec is not None:
+                record(rec)
 
     @staticmethod
     def _spawn_viewer(rr):

@@ -194,7 +194,7 @@ def record_cell(
     mounts = _mounts(setup, names)
     scenery = mujoco.MjModel.from_xml_path(str(mjcf_path("cell", "cell.xml")))
     log_geometry(rec, f"{root}/scene", scenery, drawable_bodies(scenery))
-    energies = {}
+    energies, shapes = {}, {}
     for r in plan:
         base = f"{root}/{r.name}"
         betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(names)
@@ -208,7 +208,7 @@ def record_cell(
             log_mount(rec, world, *mounts[k])
             model = robot.robot.model
             bodies = drawable_bodies(model)
-            log_geometry(rec, world, model, bodies)
+            log_geometry(rec, world, model, bodies, shapes)
             adr = axis_indices(model).qpos
             log_poses(rec, world, model, bodies, motion.t, motion.q, adr, pose_rate_hz)
             totals.append((period.trace.t, period.trace.P_ac))
@@ -250,6 +250,7 @@ def record_axis(
     adr = [model.jnt_qposadr[model.joint(JOINT_NAME).id]]
     tests = {"test_T": study.test_T, "test_t1": study.test_t1}
     kinds: list[str] = []
+    shapes: dict = {}
     for test, results in tests.items():
         for i, (kind, res) in enumerate(results.items()):
             kinds += [kind] if kind not in kinds else []
@@ -270,7 +271,7 @@ def record_axis(
                 send_series(rec, base, t, values, label=label, step=False, colour=colour)
                 world = f"{base}/world"
                 log_mount(rec, world, (0.0, 0.4 * (i * len(points) + j), 0.0), 0.0)
-                log_geometry(rec, world, model, bodies)
+                log_geometry(rec, world, model, bodies, shapes)
                 q = values["position_m"][:, None]
                 log_poses(rec, world, model, bodies, t, q, adr, pose_rate_hz)
     _log_text(rec, f"{root}/summary", _axis_summary(study, root))

@@ -87,13 +87,18 @@ def drawable_bodies(model: mujoco.MjModel, prefix: str = "") -> list[Body]:
     return out
 
 
-def log_geometry(rec: rr.RecordingStream, base: str, model: mujoco.MjModel, bodies) -> int:
+def log_geometry(
+    rec: rr.RecordingStream, base: str, model: mujoco.MjModel, bodies, cache: dict | None = None
+) -> int:
     """Log the drawable geoms of ``bodies`` below ``base`` (static); returns their number.
 
     One entity per body and shape kind (``<body>/boxes``, ``<body>/capsules``,
     ``<body>/cylinders``, ``<body>/ellipsoids``, ``<body>/mesh_<geom>``), each
     instance posed in the body frame and labelled with its geom's name.
+    ``cache``: a dict kept across calls with the same ``model`` (alive), so that a
+    model drawn in several places is converted once.
     """
+    cache = {} if cache is None else cache
     n = 0
     for body in bodies:
         groups: dict[str, list[int]] = {}
@@ -102,7 +107,10 @@ def log_geometry(rec: rr.RecordingStream, base: str, model: mujoco.MjModel, bodi
             key = kind if kind != "mesh" else f"mesh_{_geom_name(model, g)}"
             groups.setdefault(key, []).append(g)
         for key, geoms in groups.items():
-            rec.log(f"{base}/{body.path}/{key}", _shapes(model, geoms), static=True)
+            memo = (id(model), tuple(geoms))
+            if memo not in cache:
+                cache[memo] = _shapes(model, geoms)
+            rec.log(f"{base}/{body.path}/{key}", cache[memo], static=True)
             n += len(geoms)
     return n
 
@@ -148,15 +156,17 @@ def body_poses(
     """
     data = mujoco.MjData(model)
     q = np.atleast_2d(np.asarray(q, dtype=float))
-    ids = np.asarray(body_ids, dtype=int)
-    pos = np.empty((len(q), len(ids), 3))
-    quat = np.empty((len(q), len(ids), 4))
-    for f, row in enumerate(q):
-        data.qpos[qpos_adr] = row
+    qpos = np.repeat(model.qpos0[None, :], len(q), axis=0)
+    qpos[:, qpos_adr] = q
+    xpos = np.empty((len(q), model.nbody, 3))
+    xquat = np.empty((len(q), model.nbody, 4))
+    for f in range(len(q)):  # whole rows: ~2 us per frame
+        data.qpos[:] = qpos[f]
         mujoco.mj_kinematics(model, data)
-        pos[f] = data.xpos[ids]
-        quat[f] = data.xquat[ids][:, [1, 2, 3, 0]]
-    return pos, quat
+        xpos[f] = data.xpos
+        xquat[f] = data.xquat
+    ids = np.asarray(body_ids, dtype=int)
+    return xpos[:, ids], xquat[:, ids][:, :, [1, 2, 3, 0]]
 
 
 def frame_indices(t_s: np.ndarray, rate_hz: float = POSE_RATE_HZ) -> np.ndarray:

@@ -152,7 +152,7 @@ def log_style(rec: rr.RecordingStream, path: str, s: Series) -> None:
     """The static style of one series entity: name with unit, colour, interpolation, unit."""
     import rerun as rr
 
-    mode = "StepAfter" if s.step else "Linear"
+    mode = rr.components.InterpolationMode.StepAfter if s.step else None  # None: linear
     rec.log(
         path,
         rr.SeriesLines(names=s.name, colors=[s.colour], interpolation_mode=mode),

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Benchmark of the review outputs: the rerun recording's cost and the trace files' size.
+
+Runs the welding-cell scenario through the command line in this process, and
+prints, measured in one run:
+
+* the full run (study, report, figures, Parquet traces) without and with
+  ``--rerun`` (median of ``--repeat`` alternating runs after a warm-up), the
+  time the recording adds (target: <= 1 s) and the recording's size;
+* the size of the trace files of the scenario's ``traces`` strategies as CSV
+  (10 significant digits, the former default) and as Parquet (exact float64,
+  zstd), and their ratio (target: Parquet >= 5x smaller).
+
+Figures are printed, never asserted: timings on a shared machine vary. Usage:
+
+    python scripts/bench_rerun.py [--scenario scenarios/welding_cell.yaml] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _run(args: list[str]) -> float:
+    from energy_sim.cli import main
+
+    t0 = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()):
+        status = main([*args, "--quiet"])
+    elapsed = time.perf_counter() - t0
+    if status != 0:
+        raise SystemExit(f"the run failed (exit status {status}): {args}")
+    return elapsed
+
+
+def _folder_size(folder: Path, pattern: str) -> int:
+    return sum(p.stat().st_size for p in folder.glob(pattern))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, default=REPO / "scenarios" / "welding_cell.yaml")
+    parser.add_argument("--repeat", type=int, default=3, help="runs with and without recording")
+    args = parser.parse_args(argv)
+    scenario = str(args.scenario)
+    with tempfile.TemporaryDirectory(prefix="bench_rerun_") as tmp:
+        base = Path(tmp)
+        print(f"scenario {args.scenario}")
+        _run([scenario, "--out", str(base / "warmup")])  # imports, numba caches, MuJoCo
+        plain, recorded = [], []
+        rrd = base / "cell.rrd"
+        for i in range(args.repeat):
+            plain.append(_run([scenario, "--out", str(base / f"plain{i}")]))
+            recorded.append(_run([scenario, "--out", str(base / f"rec{i}"), "--rerun", str(rrd)]))
+        a, b = statistics.median(plain), statistics.median(recorded)
+        added = b - a
+        print(f"full run without recording: {a:.2f} s (median of {args.repeat})")
+        print(f"full run with --rerun:       {b:.2f} s (median of {args.repeat})")
+        verdict = "meets" if added <= 1.0 else "misses"
+        print(f"recording adds {added:.2f} s ({verdict} the target <= 1 s)")
+        print(f"recording: {rrd.stat().st_size / 1e6:.1f} MB")
+        # trace files of the same run, both formats
+        from energy_sim.report.cell import write_traces
+        from energy_sim.scenario import build_cell, load_scenario
+
+        loaded = load_scenario(args.scenario)
+        setup = build_cell(loaded)
+        study = setup.run()
+        sizes, times = {}, {}
+        for fmt in ("csv", "parquet"):
+            folder = base / f"traces_{fmt}"
+            folder.mkdir()
+            t0 = time.perf_counter()
+            write_traces(study, setup.cell, loaded.spec.traces, folder, fmt)
+            times[fmt] = time.perf_counter() - t0
+            sizes[fmt] = _folder_size(folder, f"trace_*.{fmt}")
+        n = len(loaded.spec.traces) * len(study.robots)
+        ratio = sizes["csv"] / sizes["parquet"]
+        print(
+            f"trace files ({n}): CSV {sizes['csv'] / 1e6:.1f} MB in {times['csv']:.2f} s, "
+            f"Parquet {sizes['parquet'] / 1e6:.1f} MB in {times['parquet']:.2f} s"
+        )
+        verdict = "meets" if ratio >= 5.0 else "misses"
+        print(f"Parquet is {ratio:.2f}x smaller than CSV ({verdict} the target >= 5x)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
