@@ -37,6 +37,7 @@ from energy_sim.axis.model import JOINT_NAME
 from energy_sim.cell.timing import STRATEGIES
 from energy_sim.exceptions import ParameterError
 from energy_sim.paths import mjcf_path
+from energy_sim.report.rerun_blueprint import POINTS, Recorded, blueprint
 from energy_sim.report.rerun_scene import (
     POSE_RATE_HZ,
     drawable_bodies,
@@ -45,9 +46,7 @@ from energy_sim.report.rerun_scene import (
     log_poses,
 )
 from energy_sim.report.rerun_series import (
-    ROBOT_SIGNALS,
     STATE_BITS,
-    TIMELINE,
     TOTAL_COLOUR,
     Series,
     log_style,
@@ -55,21 +54,36 @@ from energy_sim.report.rerun_series import (
     send_series,
     time_column,
 )
+from energy_sim.report.rerun_summary import (
+    axis_summary,
+    log_cell_summary,
+    log_text,
+    robot_summary,
+)
 from energy_sim.robot.columns import axis_columns, trace_columns
 from energy_sim.robot.kr210 import axis_indices
 
 if TYPE_CHECKING:
     import rerun as rr
-    import rerun.blueprint as rrb
 
     from energy_sim.axis.study import AxisSetup, AxisStudy
     from energy_sim.cell.study import CellSetup, CellStudy
     from energy_sim.motion.program import Motion
     from energy_sim.robot.run import RobotRun, RobotSetup
 
+__all__ = (
+    "CellRun",
+    "Recorded",
+    "beta_sweep",
+    "blueprint",
+    "cell_total",
+    "record_axis",
+    "record_cell",
+    "record_robot",
+    "strategy_runs",
+)
+
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*$")
-#: power signals of a robot drawn together (one view per robot).
-POWER = tuple(s.rsplit("_", 1)[0] for s in ROBOT_SIGNALS if s.startswith("P_"))
 #: the axis profile signals: (column, MoveResult field).
 AXIS_PROFILE = (
     ("position_m", "q"),
@@ -81,22 +95,7 @@ AXIS_PROFILE = (
     ("voltage_V", "voltage_V"),
     ("power_W", "power_W"),
 )
-#: the points of each axis test recorded: the simulated optimum and the comparison point.
-POINTS = ("optimum", "compare")
 _KIND_COLOURS = {"trapezoidal": (31, 119, 180), "cycloidal": (214, 39, 40), "ruckig": (44, 160, 44)}
-
-
-class Recorded(NamedTuple):
-    """What a recorder logged, for :func:`blueprint`.
-
-    ``runs``: the run subtrees (cell runs; axis tests); ``robots``: the robots
-    of each run (axis: the profile kinds). Empty for a single robot program.
-    """
-
-    kind: str  #: the scenario kind: robot_program, welding_cell or cartesian_axis
-    root: str
-    runs: tuple[str, ...] = ()
-    robots: tuple[str, ...] = ()
 
 
 class CellRun(NamedTuple):
@@ -147,20 +146,7 @@ def record_robot(
     log_geometry(rec, f"{root}/world", model, bodies)
     q, adr = run.motion.q, axis_indices(model).qpos
     log_poses(rec, f"{root}/world", model, bodies, run.motion.t, q, adr, pose_rate_hz)
-    L = run.ledger
-    lines = [
-        f"# {root}: energy ledger over {run.trace.duration_s:.2f} s",
-        "",
-        "| where the grid energy goes | kJ |",
-        "|---|---:|",
-        *(f"| {label} | {value / 1e3:.3f} |" for label, value in _ledger_rows(L)),
-        "",
-        f"E_ac = {L.E_ac_J / 1e3:.3f} kJ from the grid (mean P_ac "
-        f"{L.E_ac_J / run.trace.duration_s:.0f} W); brakes closed {run.brakes.n_closings} "
-        "times; move home at override "
-        f"{run.plan.home_override:g}.",
-    ]
-    _log_text(rec, f"{root}/summary", "\n".join(lines))
+    log_text(rec, f"{root}/summary", robot_summary(run, root))
     recorded = Recorded("robot_program", root)
     if send_blueprint:
         rec.send_blueprint(blueprint(recorded))
@@ -217,7 +203,7 @@ def record_cell(
         s = Series("P_ac_W", "P_ac", f"{r.name} cell P_ac [W]", "W", TOTAL_COLOUR, True)
         log_style(rec, f"{base}/P_ac", s)
         _send(rec, f"{base}/P_ac", t, total)
-    _log_cell_summary(rec, root, plan, names, energies, study)
+    log_cell_summary(rec, root, plan, names, energies, study)
     recorded = Recorded("welding_cell", root, tuple(r.name for r in plan), tuple(names))
     if send_blueprint:
         rec.send_blueprint(blueprint(recorded))
@@ -274,89 +260,11 @@ def record_axis(
                 log_geometry(rec, world, model, bodies, shapes)
                 q = values["position_m"][:, None]
                 log_poses(rec, world, model, bodies, t, q, adr, pose_rate_hz)
-    _log_text(rec, f"{root}/summary", _axis_summary(study, root))
+    log_text(rec, f"{root}/summary", axis_summary(study, root))
     recorded = Recorded("cartesian_axis", root, tuple(tests), tuple(kinds))
     if send_blueprint:
         rec.send_blueprint(blueprint(recorded))
     return recorded
-
-
-def blueprint(recorded: Recorded) -> rrb.Blueprint:
-    """The layout the viewer opens on, for what a recorder logged.
-
-    * robot program: the robot in 3D and the energy ledger | power, DC bus,
-      motor torques, brake/chopper/process states;
-    * welding cell: one tab per run — the cell in 3D and the energy summary |
-      stacked power plots per robot and the cell total — and a ``compare`` tab
-      with every run's cell total, the energy bars and the summary;
-    * axis: one tab per test — the carriages in 3D and the summary | position,
-      velocity, current and power of every profile kind.
-
-    Every time plot is linked to the ``sim_time`` timeline.
-    """
-    import rerun.blueprint as rrb
-
-    r, link = recorded.root, rrb.TimeAxis(link="LinkToGlobal")
-
-    def plot(name: str, contents: list[str]) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(name=name, origin="/", contents=contents, axis_x=link)
-
-    def text(origin: str) -> rrb.TextDocumentView:
-        return rrb.TextDocumentView(name="energy summary", origin=origin)
-
-    if recorded.kind == "robot_program":
-        plots = [
-            plot("power [W]", [f"{r}/{p}" for p in POWER]),
-            plot("DC bus [V]", [f"{r}/U_dc"]),
-            plot("motor torque [N·m]", [f"{r}/A{i}/tau_m" for i in range(1, 7)]),
-            plot("states", [f"{r}/{b}" for b in ("gamma_br", "gamma_D", *STATE_BITS)]),
-        ]
-        left = rrb.Vertical(
-            rrb.Spatial3DView(name="robot", origin=f"{r}/world", line_grid=True),
-            text(f"{r}/summary"),
-            row_shares=[3, 2],
-        )
-        main = rrb.Horizontal(left, rrb.Vertical(*plots), column_shares=[2, 3])
-    elif recorded.kind == "welding_cell":
-        tabs = []
-        for run in recorded.runs:
-            b = f"{r}/{run}"
-            scene = rrb.Spatial3DView(
-                name=f"{run}: cell", origin=r, contents=[f"{r}/scene/**", f"{b}/world/**"]
-            )
-            power = [
-                plot(f"{run} {rb} power [W]", [f"{b}/{rb}/{p}" for p in POWER])
-                for rb in recorded.robots
-            ]
-            power.append(plot(f"{run} cell P_ac [W]", [f"{b}/P_ac"]))
-            left = rrb.Vertical(scene, text(f"{r}/summary"), row_shares=[3, 2])
-            tabs.append(rrb.Horizontal(left, rrb.Vertical(*power), column_shares=[2, 3], name=run))
-        bars = rrb.BarChartView(name="cell energy per run [kJ]", origin=f"{r}/summary/E_kJ")
-        compare = rrb.Vertical(
-            plot("cell P_ac of every run [W]", [f"{r}/{run}/P_ac" for run in recorded.runs]),
-            rrb.Horizontal(bars, text(f"{r}/summary")),
-            name="compare",
-        )
-        main = rrb.Tabs(*tabs, compare, active_tab=0)
-    else:  # cartesian_axis
-        tabs = []
-        for test in recorded.runs:
-            b = f"{r}/{test}"
-            kinds = [k for k in recorded.robots if test == "test_T" or k != "ruckig"]
-            plots = [
-                plot(f"{test} {q} [{u}]", [f"{b}/{k}/{p}/{q}" for k in kinds for p in POINTS])
-                for q, u in (
-                    ("position", "m"),
-                    ("velocity", "m/s"),
-                    ("current", "A"),
-                    ("power", "W"),
-                )
-            ]
-            scene = rrb.Spatial3DView(name=f"{test}: carriages", origin=b, line_grid=True)
-            left = rrb.Vertical(scene, text(f"{r}/summary"), row_shares=[2, 3])
-            tabs.append(rrb.Horizontal(left, rrb.Vertical(*plots), column_shares=[2, 3], name=test))
-        main = rrb.Tabs(*tabs, active_tab=0)
-    return rrb.Blueprint(main, rrb.TimePanel(timeline=TIMELINE), collapse_panels=False)
 
 
 def cell_total(traces: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -389,12 +297,6 @@ def _send(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:
 
     scalars = rr.Scalars.columns(scalars=np.ascontiguousarray(values, dtype=float))
     rec.send_columns(path, indexes=[time_column(t)], columns=scalars)
-
-
-def _log_text(rec, path: str, markdown: str) -> None:
-    import rerun as rr
-
-    rec.log(path, rr.TextDocument(markdown, media_type="text/markdown"), static=True)
 
 
 def _check_name(name: str, what: str) -> str:
@@ -443,66 +345,3 @@ def _mounts(setup: CellSetup, names: list[str]) -> list[tuple[tuple[float, ...],
     if missing:
         raise ParameterError(f"placements: no placement for robots {missing}")
     return [(by_name[n].pos_m, by_name[n].yaw_deg) for n in names]
-
-
-def _ledger_rows(L) -> list[tuple[str, float]]:
-    from energy_sim.report.robot import LEDGER_ROWS
-
-    return [(label, getattr(L, attr)) for label, attr in LEDGER_ROWS]
-
-
-def _log_cell_summary(rec, root, plan, names, energies, study) -> None:
-    """``<root>/summary``: energy per run and robot (text) and the cell's per run (bars)."""
-    import rerun as rr
-
-    first = plan[0].name
-    ref = sum(energies[first])
-    head = "| run | T_b [s] | " + " | ".join(f"{n} [kJ]" for n in names) + " | cell [kJ] |"
-    lines = [
-        f"# {root}: energy per period, runs {', '.join(r.name for r in plan)}",
-        "",
-        head,
-        "|---" * (len(names) + 3) + "|",
-    ]
-    for r in plan:
-        e = energies[r.name]
-        change = 100.0 * (sum(e) - ref) / ref
-        cells = " | ".join(f"{x / 1e3:.2f}" for x in e)
-        tail = "" if r.name == first else f" ({change:+.2f} % vs {first})"
-        lines.append(f"| {r.name} | {r.T_b_s:g} | {cells} | {sum(e) / 1e3:.2f}{tail} |")
-    lines += ["", "Overrides beta of the move home per run:"]
-    for r in plan:
-        betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(names)
-        lines.append(
-            f"* {r.name}: " + ", ".join(f"{n} {b:.4f}" for n, b in zip(names, betas, strict=True))
-        )
-    if study is not None:
-        lines += [
-            "",
-            f"Study: t_gc = {study.t_gc_s:.2f} s, t_t = {study.t_t_s:.2f} s; cell change vs O1:",
-        ]
-        lines.append(
-            ", ".join(f"{s.name} {study.cell_change_pct(s.name):+.2f} %" for s in STRATEGIES[1:])
-        )
-    _log_text(rec, f"{root}/summary", "\n".join(lines))
-    bars = np.array([sum(energies[r.name]) / 1e3 for r in plan])
-    rec.log(f"{root}/summary/E_kJ", rr.BarChart(bars), static=True)
-
-
-def _axis_summary(study: AxisStudy, root: str) -> str:
-    accounting = "signed (regenerative)" if study.regenerative else "positive only"
-    lines = [
-        f"# {root}: energy per round trip, L = {study.L_m:g} m, {accounting}",
-        "",
-        "| test | profile | optimum | E sim [J] | E closed form [J] | compare | E compare [J] "
-        "| saving |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
-    ]
-    for test, results in (("T [s]", study.test_T), ("t1/T", study.test_t1)):
-        for kind, res in results.items():
-            closed = f"{res.closed.E_J:.2f}" if res.closed is not None else "—"
-            lines.append(
-                f"| {test} | {kind} | {res.sim.x:.4f} | {res.sim.E_J:.2f} | {closed} | "
-                f"{res.compare_x:.4f} | {res.compare_sim_J:.2f} | {res.reduction_pct():.1f} % |"
-            )
-    return "\n".join(lines)
