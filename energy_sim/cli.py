@@ -38,11 +38,13 @@ def run_cartesian_axis(
     progress = None if quiet else (lambda msg: print(f"  solving {msg} ...", file=sys.stderr))
     study = setup.run(progress)
     report = format_table(study, scenario.spec.reference)
-    with atomic_output_dir(out_dir) as tmp, _stream(recording, tmp, scenario.name) as rec:
-        if rec is not None:
-            from energy_sim.report.rerun import record_axis
 
-            record_axis(rec, setup, study)
+    def record(rec) -> None:
+        from energy_sim.report.rerun import record_axis
+
+        record_axis(rec, setup, study)
+
+    with atomic_output_dir(out_dir) as tmp, _recorded(recording, tmp, scenario.name, record):
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_figures(study, tmp)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
@@ -59,11 +61,13 @@ def run_robot_program(
     run = setup.run()
     peak = setup.robot.motor_peak_torque_Nm()
     report = format_report(run, peak)
-    with atomic_output_dir(out_dir) as tmp, _stream(recording, tmp, scenario.name) as rec:
-        if rec is not None:
-            from energy_sim.report.rerun import record_robot
 
-            record_robot(rec, setup, run)
+    def record(rec) -> None:
+        from energy_sim.report.rerun import record_robot
+
+        record_robot(rec, setup, run)
+
+    with atomic_output_dir(out_dir) as tmp, _recorded(recording, tmp, scenario.name, record):
         fmt = scenario.spec.traces_format
         write_json(tmp / "results.json", results_dict(run, scenario.name, peak, fmt))
         write_outputs(run, tmp, fmt)
@@ -113,11 +117,13 @@ def run_welding_cell(
     k = int(np.argmin(cell.timing.beta_min))
     betas = np.linspace(cell.timing.beta_min[k], 1.0, 25)
     rows = {T: decomposition(cell, k, betas, T) for T in BRAKE_DELAYS_S}
-    with atomic_output_dir(out_dir) as tmp, _stream(recording, tmp, scenario.name) as rec:
-        if rec is not None:  # the strategies of the trace files (none: O1-O6)
-            from energy_sim.report.rerun import record_cell
 
-            record_cell(rec, setup, study, list(spec.traces) or None)
+    def record(rec) -> None:  # the strategies of the trace files (none: O1-O6)
+        from energy_sim.report.rerun import record_cell
+
+        record_cell(rec, setup, study, list(spec.traces) or None)
+
+    with atomic_output_dir(out_dir) as tmp, _recorded(recording, tmp, scenario.name, record):
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_tables_csv(study, tmp)
         write_figures(study, tmp)
@@ -182,13 +188,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     return EXIT_OK
 
 
-def _stream(recording: RecordingOutput | None, run_dir: Path, name: str):
-    """The recording stream of a job (None without ``--rerun``/``--spawn``), finished on exit.
-
-    Recording first lets rerun encode and write in its threads while the job
-    writes its other outputs.
-    """
-    return recording.stream(run_dir, name) if recording is not None else nullcontext()
+def _recorded(recording: RecordingOutput | None, run_dir: Path, name: str, record):
+    """Context: ``record(rec)`` runs beside the job's other outputs (nothing without the flags)."""
+    return recording.background(run_dir, record, name) if recording is not None else nullcontext()
 
 
 def _recording(path: Path | None, spawn: bool, out_dir: Path) -> RecordingOutput | None:

@@ -6,7 +6,9 @@ prints, measured in one run:
 
 * the full run (study, report, figures, Parquet traces) without and with
   ``--rerun`` (median of ``--repeat`` alternating runs after a warm-up), the
-  time the recording adds (target: <= 1 s) and the recording's size;
+  time the recording adds (target: <= 1 s) and the recording's size; the
+  recording runs beside the other outputs in a forked process, and for
+  comparison in the same process (``ENERGY_SIM_RECORD_INLINE=1``);
 * the size of the trace files of the scenario's ``traces`` strategies as CSV
   (10 significant digits, the former default) and as Parquet (exact float64,
   zstd), and their ratio (target: Parquet >= 5x smaller).
@@ -21,6 +23,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import statistics
 import tempfile
 import time
@@ -55,17 +58,23 @@ def main(argv: list[str] | None = None) -> int:
         base = Path(tmp)
         print(f"scenario {args.scenario}")
         _run([scenario, "--out", str(base / "warmup")])  # imports, numba caches, MuJoCo
-        plain, recorded = [], []
+        plain, recorded, inline = [], [], []
         rrd = base / "cell.rrd"
         for i in range(args.repeat):
             plain.append(_run([scenario, "--out", str(base / f"plain{i}")]))
             recorded.append(_run([scenario, "--out", str(base / f"rec{i}"), "--rerun", str(rrd)]))
-        a, b = statistics.median(plain), statistics.median(recorded)
-        added = b - a
-        print(f"full run without recording: {a:.2f} s (median of {args.repeat})")
-        print(f"full run with --rerun:       {b:.2f} s (median of {args.repeat})")
-        verdict = "meets" if added <= 1.0 else "misses"
-        print(f"recording adds {added:.2f} s ({verdict} the target <= 1 s)")
+            os.environ["ENERGY_SIM_RECORD_INLINE"] = "1"
+            try:
+                inline.append(_run([scenario, "--out", str(base / f"in{i}"), "--rerun", str(rrd)]))
+            finally:
+                del os.environ["ENERGY_SIM_RECORD_INLINE"]
+        a, b, c = (statistics.median(x) for x in (plain, recorded, inline))
+        print(f"full run without recording:            {a:.2f} s (median of {args.repeat})")
+        print(f"full run with --rerun:                  {b:.2f} s (recording in a forked process)")
+        print(f"full run with --rerun, in this process: {c:.2f} s (ENERGY_SIM_RECORD_INLINE=1)")
+        verdict = "meets" if b - a <= 1.0 else "misses"
+        print(f"recording adds {b - a:.2f} s ({verdict} the target <= 1 s)")
+        print(f"recording in this process adds {c - a:.2f} s")
         print(f"recording: {rrd.stat().st_size / 1e6:.1f} MB")
         # trace files of the same run, both formats
         from energy_sim.report.cell import write_traces

@@ -9,6 +9,7 @@ in the test — bit for bit, on the exact integer-nanosecond time stamps.
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 from collections import defaultdict
@@ -457,14 +458,18 @@ def test_rerun_is_not_imported_without_the_flags(repo_root, tmp_path):
         [sys.executable, "-c", code.format(extra="")], capture_output=True, text=True, check=True
     )
     assert plain.stdout.strip().splitlines()[-1] == "0 False False"
-    rrd = tmp_path / "a.rrd"
-    flagged = subprocess.run(
-        [sys.executable, "-c", code.format(extra=f", '--rerun', {str(rrd)!r}")],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    assert flagged.stdout.strip().splitlines()[-1] == "0 True True" and rrd.is_file()
+    # with --rerun the recording runs in a forked process (rerun stays out of this one),
+    # or here if asked to (then rerun is imported: the check above can fail)
+    for inline, expected in (("", "0 False False"), ("1", "0 True True")):
+        rrd = tmp_path / f"a{inline}.rrd"
+        flagged = subprocess.run(
+            [sys.executable, "-c", code.format(extra=f", '--rerun', {str(rrd)!r}")],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "ENERGY_SIM_RECORD_INLINE": inline},
+        )
+        assert flagged.stdout.strip().splitlines()[-1] == expected and rrd.is_file()
 
 
 @pytest.mark.parametrize(
@@ -563,3 +568,19 @@ def test_welding_cell_scenario_key_traces_format(repo_root, tmp_path):
         Exception, match=r"traces_format = 'xlsx': input should be 'parquet' or 'csv'"
     ):
         load_scenario(bad)
+
+
+def test_a_failing_run_stops_its_recording(repo_root, tmp_path, monkeypatch, capsys):
+    """The outputs fail while the recording runs beside them: no recording, no temp file."""
+    import energy_sim.cli as cli
+    from energy_sim.exceptions import OutputError
+
+    def full_disk(*args, **kwargs):
+        raise OutputError("disk full")
+
+    monkeypatch.setattr(cli, "write_json", full_disk)
+    rrd = tmp_path / "x.rrd"
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    assert main([scenario, "--out", str(tmp_path / "out"), "--rerun", str(rrd), "--quiet"]) == 2
+    assert capsys.readouterr().err.strip() == "energy-sim: error: disk full"
+    assert list(tmp_path.iterdir()) == []

@@ -17,15 +17,19 @@ Nothing here imports rerun until :meth:`RecordingOutput.write`.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import shutil
+import signal
 import sys
+import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from energy_sim import exceptions
 from energy_sim.exceptions import OutputError
 from energy_sim.io.atomic import atomic_path
 
@@ -114,6 +118,48 @@ class RecordingOutput:
             if rec is not None:
                 record(rec)
 
+    @contextmanager
+    def background(
+        self, run_dir: Path, record: Callable[[rr.RecordingStream], Any], name: str
+    ) -> Iterator[None]:
+        """:meth:`write` in a forked process while the block runs; waits for it on exit.
+
+        The recording needs no result of the block, and the run's other
+        outputs (figures, trace files) need none of the recording, so on a
+        machine with two cores the recording costs almost no wall time. An
+        error in the recording is raised here, with its type and message; an
+        error in the block stops the recording (no file is left). Where fork
+        is unavailable (Windows) or ``ENERGY_SIM_RECORD_INLINE`` is set, the
+        recording runs first, in this process.
+        """
+        methods = multiprocessing.get_all_start_methods()
+        if "fork" not in methods or os.environ.get("ENERGY_SIM_RECORD_INLINE"):
+            self.write(run_dir, record, name)
+            yield
+            return
+        ctx = multiprocessing.get_context("fork")
+        receive, send = ctx.Pipe(duplex=False)
+        child = ctx.Process(target=_record_child, args=(self, run_dir, record, name, send))
+        child.start()
+        send.close()
+        try:
+            yield
+        except BaseException:
+            child.terminate()  # its SIGTERM handler removes the temporary file
+            child.join()
+            raise
+        child.join()
+        outcome = receive.recv() if receive.poll() else None
+        receive.close()
+        if outcome is None and child.exitcode != 0:
+            outcome = ("OutputError", f"the recording process ended with status {child.exitcode}")
+        if outcome is not None:
+            kind, message = outcome
+            cls = getattr(exceptions, kind, None)
+            if isinstance(cls, type) and issubclass(cls, exceptions.EnergySimError):
+                raise cls(message)
+            raise RuntimeError(f"recording failed: {kind}: {message}")
+
     @staticmethod
     def _spawn_viewer(rr):
         """A sink to a freshly started viewer, or None (with a warning line) if it fails."""
@@ -126,6 +172,20 @@ class RecordingOutput:
             )
             return None
         return rr.GrpcSink()
+
+
+def _record_child(output: RecordingOutput, run_dir: Path, record, name: str, send) -> None:
+    """The forked recording process: record, then report None or (error type, message)."""
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))  # clean up the temporary file
+    outcome = None
+    try:
+        output.write(run_dir, record, name)
+    except Exception as exc:  # reported to the parent, which raises it
+        outcome = (type(exc).__name__, str(exc) or repr(exc))
+        if not isinstance(exc, exceptions.EnergySimError):
+            outcome = (type(exc).__name__, traceback.format_exc())
+    send.send(outcome)
+    send.close()
 
 
 def viewer_executable() -> str | None:
