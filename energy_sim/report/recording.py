@@ -12,7 +12,9 @@ the ``rerun`` executable (rerun-sdk) and, on Linux, a display. Otherwise the
 run goes on without it and :attr:`RecordingOutput.warning` says why, in one
 line (the run itself succeeds: exit status 0).
 
-Nothing here imports rerun until :meth:`RecordingOutput.write`.
+The command line records in a forked process beside the run's other outputs
+(:meth:`RecordingOutput.background`). Nothing here imports rerun until a
+recording is written (:meth:`RecordingOutput.stream`).
 """
 
 from __future__ import annotations
@@ -147,10 +149,11 @@ class RecordingOutput:
         except BaseException:
             child.terminate()  # its SIGTERM handler removes the temporary file
             child.join()
+            receive.close()
             raise
         child.join()
-        outcome = receive.recv() if receive.poll() else None
-        receive.close()
+        with receive:
+            outcome = receive.recv() if receive.poll() else None
         if outcome is None and child.exitcode != 0:
             outcome = ("OutputError", f"the recording process ended with status {child.exitcode}")
         if outcome is not None:
