@@ -343,3 +343,27 @@ def test_parquet_written_by_others_is_read(tmp_path: Path) -> None:
     assert cols["t_s"].dtype == np.float64 and cols["gamma_br"].dtype == np.int8
     np.testing.assert_array_equal(cols["P_ac_W"], [10.0, 12.5])
     np.testing.assert_array_equal(cols["gamma_br"], [1, 0])
+
+
+def test_scenario_traces_format_csv_end_to_end(repo_root, tmp_path: Path) -> None:
+    """``traces_format: csv`` writes trace.csv (read back alike), results.json names it."""
+    import json
+
+    import yaml
+
+    from energy_sim.cli import main
+
+    data = yaml.safe_load((repo_root / "scenarios" / "kr210_spot_welding.yaml").read_text())
+    data["traces_format"] = "csv"
+    data["hold_until_s"] = 20.0
+    scenario = tmp_path / "csv.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    assert main([str(scenario), "--out", str(out), "--quiet"]) == 0
+    assert (out / "trace.csv").is_file() and not (out / "trace.parquet").exists()
+    assert json.loads((out / "results.json").read_text())["files"]["trace"] == "trace.csv"
+    cols = read_trace(out / "trace.csv")
+    assert cols["gamma_br"].dtype == np.int8 and cols["t_s"][-1] < 20.0
+    data["traces_format"] = "xlsx"
+    scenario.write_text(yaml.safe_dump(data))
+    assert main([str(scenario), "--out", str(tmp_path / "bad"), "--quiet"]) == 2
