@@ -125,7 +125,7 @@ def select_columns(
             f"A{i + 1}_{s}" for s in AXIS_SIGNALS for i in range(n_axes)
         ]
     else:
-        wanted = list(columns)
+        wanted = [columns] if isinstance(columns, str) else list(columns)
         if "all" in wanted:
             return [c for c in cols if c != "t_s"]
     unknown = [c for c in wanted if c not in cols]
