@@ -176,6 +176,9 @@ def record_cell(
     root = _check_name(root, "root")
     cell = setup.cell
     names = [r.name for r in cell.robots]
+    clash = sorted(set(names) & {"world", "P_ac"})
+    if clash:
+        raise ParameterError(f"robots {clash}: these names are entity paths of the recording")
     plan = _cell_runs(study, runs, len(names))
     mounts = _mounts(setup, names)
     scenery = mujoco.MjModel.from_xml_path(str(mjcf_path("cell", "cell.xml")))
