@@ -584,3 +584,62 @@ def test_a_failing_run_stops_its_recording(repo_root, tmp_path, monkeypatch, cap
     assert main([scenario, "--out", str(tmp_path / "out"), "--rerun", str(rrd), "--quiet"]) == 2
     assert capsys.readouterr().err.strip() == "energy-sim: error: disk full"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_geometry_of_every_drawable_kind(tmp_path):
+    """Meshes (compiled vertices in the body frame), spheres and ellipsoids; planes, hidden
+    groups and transparent geoms are left out; a free body moves, a welded one is static."""
+    from energy_sim.report.rerun_scene import drawable_bodies, log_geometry, log_poses
+
+    xml = """
+    <mujoco>
+      <asset>
+        <mesh name="tet" vertex="0 0 0  1 0 0  0 1 0  0 0 1"/>
+      </asset>
+      <worldbody>
+        <geom name="floor" type="plane" size="1 1 0.1"/>
+        <body name="fixed" pos="0 0 1">
+          <geom name="ball" type="sphere" size="0.1" rgba="1 0 0 1"/>
+          <geom name="egg" type="ellipsoid" size="0.1 0.2 0.3" pos="0.5 0 0"/>
+          <geom name="hidden" type="box" size="1 1 1" group="3"/>
+          <geom name="clear" type="box" size="1 1 1" rgba="1 1 1 0"/>
+        </body>
+        <body name="arm" pos="1 0 0">
+          <joint name="j" type="hinge" axis="0 0 1"/>
+          <geom name="tet" type="mesh" mesh="tet" pos="0.2 0 0" euler="0 0 90"/>
+        </body>
+      </worldbody>
+    </mujoco>
+    """
+    model = mujoco.MjModel.from_xml_string(xml)
+    bodies = drawable_bodies(model)
+    assert [(b.path, b.moving) for b in bodies] == [("fixed", False), ("arm", True)]
+    path = tmp_path / "geoms.rrd"
+    rec = rr.RecordingStream("energy_sim_test")
+    rec.save(path)
+    assert log_geometry(rec, "scene", model, bodies) == 3
+    t = np.linspace(0.0, 1.0, 101)
+    q = (np.pi / 2 * t)[:, None]
+    log_poses(rec, "scene", model, bodies, t, q, [0], rate_hz=10.0)
+    rec.flush()
+    rec.disconnect()
+    recording = Recording(path)
+    eggs = recording.style("scene/fixed/ellipsoids")
+    assert eggs["Ellipsoids3D:labels"] == ["ball", "egg"]
+    np.testing.assert_allclose(eggs["Ellipsoids3D:half_sizes"], [[0.1] * 3, [0.1, 0.2, 0.3]])
+    assert eggs["Ellipsoids3D:colors"][0] == 0xFF0000FF  # RGBA packed
+    mesh = recording.style("scene/arm/mesh_tet")
+    g = model.geom("tet").id
+    m = model.geom_dataid[g]
+    verts = model.mesh_vert[model.mesh_vertadr[m] : model.mesh_vertadr[m] + model.mesh_vertnum[m]]
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+    expected = verts @ rot.reshape(3, 3).T + model.geom_pos[g]
+    np.testing.assert_allclose(mesh["Mesh3D:vertex_positions"], expected, rtol=0, atol=1e-6)
+    assert len(mesh["Mesh3D:triangle_indices"]) == model.mesh_facenum[m]
+    assert not any("hidden" in p or "clear" in p or "floor" in p for p in recording.chunks)
+    assert recording.style("scene/fixed")["Transform3D:translation"] == [[0.0, 0.0, 1.0]]
+    stamps, quat = recording.column("scene/arm", "Transform3D:quaternion")
+    np.testing.assert_array_equal(stamps, np.round(t[::10] * 1e9).astype(np.int64))  # 10 Hz
+    half = np.pi / 4 * t[-1]  # the hinge turned by pi/2 about z at the end
+    np.testing.assert_allclose(quat[-1][0], [0, 0, math.sin(half), math.cos(half)], atol=1e-7)

@@ -243,7 +243,8 @@ def _shapes(model: mujoco.MjModel, geoms: list[int]):
             lengths=2 * size[:, 1], radii=size[:, 0], centers=pos, quaternions=quat, **common
         )
     if kind in (_SPHERE, _ELLIPSOID):
-        half = np.repeat(size[:, :1], 3, axis=1) if kind == _SPHERE else size
+        sphere = model.geom_type[geoms] == _SPHERE  # spheres and ellipsoids share an entity
+        half = np.where(sphere[:, None], size[:, :1], size)
         return rr.Ellipsoids3D(half_sizes=half, centers=pos, quaternions=quat, **common)
     (g,) = geoms  # a mesh: its compiled vertices, moved from the geom frame into the body's
     mesh = model.geom_dataid[g]
