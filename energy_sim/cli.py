@@ -185,6 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"\nwrote {out_dir}/")
     if recording is not None and recording.path is not None:
         print(f"wrote {recording.path} (open it with: rerun {recording.path})")
+        recording.open_viewer()  # --spawn: a viewer on the complete file
     return EXIT_OK
 
 

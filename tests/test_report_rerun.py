@@ -643,3 +643,27 @@ def test_geometry_of_every_drawable_kind(tmp_path):
     np.testing.assert_array_equal(stamps, np.round(t[::10] * 1e9).astype(np.int64))  # 10 Hz
     half = np.pi / 4 * t[-1]  # the hinge turned by pi/2 about z at the end
     np.testing.assert_allclose(quat[-1][0], [0, 0, math.sin(half), math.cos(half)], atol=1e-7)
+
+
+def test_spawn_opens_a_viewer_on_the_complete_file(repo_root, tmp_path, monkeypatch, capsys):
+    """With a display, ``--rerun F --spawn`` starts ``rerun F`` once the run is complete."""
+    import time
+
+    from energy_sim.report import recording as recording_mod
+
+    seen = tmp_path / "viewer_args.txt"
+    fake = tmp_path / "fake_rerun"
+    fake.write_text(f'#!/bin/sh\nprintf "%s\\n" "$@" > {seen}\n')
+    fake.chmod(0o755)
+    monkeypatch.setattr(recording_mod, "viewer_executable", lambda: str(fake))
+    monkeypatch.setenv("DISPLAY", ":0")
+    out, rrd = tmp_path / "out", tmp_path / "out" / "r.rrd"
+    scenario = str(repo_root / "scenarios" / "cartesian_axis.yaml")
+    assert main([scenario, "--out", str(out), "--rerun", str(rrd), "--spawn", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""  # no warning: a viewer could start
+    for _ in range(100):  # the viewer is detached: wait for it to have run
+        if seen.exists() and seen.read_text():
+            break
+        time.sleep(0.05)
+    assert seen.read_text().split() == [str(rrd.resolve())]
+    assert Recording(rrd).scalars("axis/test_T/trapezoidal/optimum/power")[1].size

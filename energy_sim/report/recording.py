@@ -10,7 +10,9 @@ run folder. The path is checked before anything is computed; a bad one is an
 ``--spawn`` opens a rerun viewer on the recording if one can start: it needs
 the ``rerun`` executable (rerun-sdk) and, on Linux, a display. Otherwise the
 run goes on without it and :attr:`RecordingOutput.warning` says why, in one
-line (the run itself succeeds: exit status 0).
+line (the run itself succeeds: exit status 0). With a file, the viewer is
+started on the complete file after the run (:meth:`RecordingOutput.open_viewer`);
+alone, ``--spawn`` streams to a new viewer, whose failures are warnings.
 
 The command line records in a forked process beside the run's other outputs
 (:meth:`RecordingOutput.background`). Nothing here imports rerun until a
@@ -23,10 +25,11 @@ import multiprocessing
 import os
 import shutil
 import signal
+import subprocess
 import sys
 import traceback
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -86,33 +89,64 @@ class RecordingOutput:
 
     @contextmanager
     def stream(self, run_dir: Path, name: str) -> Iterator[rr.RecordingStream | None]:
-        """A fresh recording stream into the file and/or a new viewer, finished on exit.
+        """A fresh recording stream into the file, or (``--spawn`` alone) a new viewer.
 
         Log into it inside the block; on exit the stream is flushed and closed
         and the file renamed into place (on an error: removed). Whatever else
         the block does overlaps with rerun encoding and writing what was
-        logged, in its own threads. Yields None if there is nowhere to record
-        (``--spawn`` alone and no viewer could start). ``run_dir``: the
-        temporary folder of the run's outputs (for a path in the run folder);
-        ``name``: the recording's name (the scenario's).
+        logged, in its own threads. With a file, the viewer of ``--spawn`` is
+        opened on it once the run is complete (:meth:`open_viewer`). Yields
+        None if there is nowhere to record (``--spawn`` alone and no viewer
+        started). ``run_dir``: the temporary folder of the run's outputs (for a
+        path in the run folder); ``name``: the recording's name (the scenario's).
         """
         import rerun as rr
 
-        target = run_dir / self.path.name if self.in_run_folder and self.path else self.path
-        viewer = self._spawn_viewer(rr) if self.spawn else None
-        if target is None and viewer is None:
-            yield None
-            return
         rec = rr.RecordingStream(APPLICATION_ID)
-        with atomic_path(target) if target is not None else nullcontext() as tmp:
-            sinks = [rr.FileSink(str(tmp))] if tmp is not None else []
-            rec.set_sinks(*sinks, *([viewer] if viewer is not None else []))
+        if self.path is None:  # a live viewer only: its failures are warnings, not errors
+            if not (self.spawn and _spawn_viewer(rr, rec)):
+                yield None
+                return
+            try:
+                rec.send_recording_name(name)
+                yield rec
+                rec.flush()
+            except RuntimeError as exc:  # rerun's sink errors (the viewer went away)
+                _warn(f"--spawn: the viewer stopped receiving ({_first_line(exc)})")
+            finally:
+                rec.disconnect()
+            return
+        target = run_dir / self.path.name if self.in_run_folder else self.path
+        with atomic_path(target) as tmp:
+            rec.set_sinks(rr.FileSink(str(tmp)))
             try:
                 rec.send_recording_name(name)
                 yield rec
                 rec.flush()
             finally:
                 rec.disconnect()
+
+    def open_viewer(self) -> None:
+        """With ``--rerun PATH --spawn``: start a viewer on the written file (detached).
+
+        Call once the run is complete (the file is in its place); a viewer that
+        cannot start is one warning line.
+        """
+        if not (self.spawn and self.path is not None):
+            return
+        exe = viewer_executable()
+        try:
+            subprocess.Popen(
+                [exe, str(self.path)],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+        except (OSError, TypeError) as exc:
+            _warn(
+                f"--spawn: the viewer did not start ({_first_line(exc)}); run `rerun {self.path}`"
+            )
 
     def write(self, run_dir: Path, record: Callable[[rr.RecordingStream], Any], name: str) -> None:
         """``record(rec)`` into a :meth:`stream` (nothing if there is nowhere to record)."""
@@ -163,18 +197,24 @@ class RecordingOutput:
                 raise cls(message)
             raise RuntimeError(f"recording failed: {kind}: {message}")
 
-    @staticmethod
-    def _spawn_viewer(rr):
-        """A sink to a freshly started viewer, or None (with a warning line) if it fails."""
-        try:
-            rr.spawn(connect=False, executable_path=viewer_executable())
-        except Exception as exc:  # the viewer is a convenience: the run goes on without it
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            print(
-                f"energy-sim: warning: --spawn: the viewer did not start ({first})", file=sys.stderr
-            )
-            return None
-        return rr.GrpcSink()
+
+def _spawn_viewer(rr, rec) -> bool:
+    """Start a viewer and connect ``rec`` to it; False (and a warning line) if that fails."""
+    try:
+        rr.spawn(connect=True, executable_path=viewer_executable(), recording=rec)
+    except Exception as exc:  # the viewer is a convenience: the run goes on without it
+        _warn(f"--spawn: the viewer did not start ({_first_line(exc)})")
+        return False
+    return True
+
+
+def _warn(message: str) -> None:
+    print(f"energy-sim: warning: {message}", file=sys.stderr)
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _record_child(output: RecordingOutput, run_dir: Path, record, name: str, send) -> None:
