@@ -164,12 +164,12 @@ class RecordingOutput:
         outputs (figures, trace files) need none of the recording, so on a
         machine with two cores the recording costs almost no wall time. An
         error in the recording is raised here, with its type and message; an
-        error in the block stops the recording (no file is left). Where fork
-        is unavailable (Windows) or ``ENERGY_SIM_RECORD_INLINE`` is set, the
-        recording runs first, in this process.
+        error in the block stops the recording (no file is left). Off Linux
+        (fork is unsafe on macOS, absent on Windows) or with
+        ``ENERGY_SIM_RECORD_INLINE`` set, the recording runs first, in this process.
         """
-        methods = multiprocessing.get_all_start_methods()
-        if "fork" not in methods or os.environ.get("ENERGY_SIM_RECORD_INLINE"):
+        linux = sys.platform.startswith("linux")  # fork is unsafe on macOS, absent on Windows
+        if not linux or os.environ.get("ENERGY_SIM_RECORD_INLINE"):
             self.write(run_dir, record, name)
             yield
             return
