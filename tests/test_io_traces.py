@@ -367,3 +367,15 @@ def test_scenario_traces_format_csv_end_to_end(repo_root, tmp_path: Path) -> Non
     data["traces_format"] = "xlsx"
     scenario.write_text(yaml.safe_dump(data))
     assert main([str(scenario), "--out", str(tmp_path / "bad"), "--quiet"]) == 2
+
+
+def test_pyarrow_is_imported_only_for_parquet_files() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, energy_sim.io.traces, energy_sim.report.robot, energy_sim.report.cell\n"
+        "print('pyarrow' in sys.modules, 'rerun' in sys.modules)"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "False False"
