@@ -1,9 +1,11 @@
-"""Command line: ``python -m energy_sim.run SCENARIO.yaml [--out DIR] [--quiet]``.
+"""Command line: ``python -m energy_sim.run SCENARIO.yaml [--out DIR] [--quiet] [--rerun F.rrd]``.
 
 Loads and validates the scenario, builds it (:mod:`energy_sim.scenario.build`),
 runs the job of its ``kind``, prints the report and writes the output folder
 (default ``runs/<scenario-name>/``). Bad input prints one line to stderr and
-exits with status 2, writing nothing.
+exits with status 2, writing nothing. ``--rerun F.rrd`` also writes a rerun
+recording of the run, ``--spawn`` opens a viewer on it
+(:mod:`energy_sim.report.recording`); without them rerun is never imported.
 """
 
 from __future__ import annotations
@@ -13,12 +15,17 @@ import contextlib
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import nullcontext
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from energy_sim.exceptions import EnergySimError
 from energy_sim.report.output import atomic_output_dir, check_output_dir, write_json
 from energy_sim.scenario import Scenario, build_axis, build_cell, build_robot, load_scenario
 from energy_sim.scenario.build import DEFAULT_MAX_SAMPLES
+
+if TYPE_CHECKING:
+    from energy_sim.report.recording import RecordingOutput
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -26,7 +33,11 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shells' convention
 
 
 def run_cartesian_axis(
-    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+    scenario: Scenario,
+    out_dir: Path,
+    quiet: bool = False,
+    max_samples: int | None = None,
+    recording: RecordingOutput | None = None,
 ) -> str:
     """Carabin Test T / Test t1 for each profile; returns the printed report."""
     from energy_sim.report.axis import format_table, results_dict, write_figures
@@ -35,7 +46,13 @@ def run_cartesian_axis(
     progress = None if quiet else (lambda msg: print(f"  solving {msg} ...", file=sys.stderr))
     study = setup.run(progress)
     report = format_table(study, scenario.spec.reference)
-    with atomic_output_dir(out_dir) as tmp:
+
+    def record(rec) -> None:
+        from energy_sim.report.rerun import record_axis
+
+        record_axis(rec, setup, study)
+
+    with atomic_output_dir(out_dir) as tmp, _recorded(recording, tmp, scenario.name, record):
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_figures(study, tmp)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
@@ -43,40 +60,54 @@ def run_cartesian_axis(
 
 
 def run_robot_program(
-    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+    scenario: Scenario,
+    out_dir: Path,
+    quiet: bool = False,
+    max_samples: int | None = None,
+    recording: RecordingOutput | None = None,
 ) -> str:
-    """One robot's program through MuJoCo and the drive chain; traces to CSV."""
+    """One robot's program through MuJoCo and the drive chain; traces to Parquet or CSV."""
     from energy_sim.report.robot import format_report, results_dict, write_figure, write_outputs
 
     setup = build_robot(scenario, max_samples=max_samples)
     run = setup.run()
     peak = setup.robot.motor_peak_torque_Nm()
     report = format_report(run, peak)
-    with atomic_output_dir(out_dir) as tmp:
-        write_json(tmp / "results.json", results_dict(run, scenario.name, peak))
-        write_outputs(run, tmp)
+
+    def record(rec) -> None:
+        from energy_sim.report.rerun import record_robot
+
+        record_robot(rec, setup, run)
+
+    with atomic_output_dir(out_dir) as tmp, _recorded(recording, tmp, scenario.name, record):
+        fmt = scenario.spec.traces_format
+        write_json(tmp / "results.json", results_dict(run, scenario.name, peak, fmt))
+        write_outputs(run, tmp, fmt)
         write_figure(run, tmp / "power.png")
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
     return report
 
 
 def run_welding_cell(
-    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+    scenario: Scenario,
+    out_dir: Path,
+    quiet: bool = False,
+    max_samples: int | None = None,
+    recording: RecordingOutput | None = None,
 ) -> str:
     """Meike Sec. IV: β_opt per robot and T_b, strategies O1-O6, Tables II-III, figures."""
     import numpy as np
     from tqdm import tqdm
 
-    from energy_sim.cell.forward import forward_axis_columns
     from energy_sim.cell.study import BRAKE_DELAYS_S, decomposition
     from energy_sim.cell.timing import STRATEGIES
-    from energy_sim.io.traces import write_trace_csv
     from energy_sim.report.cell import (
         format_tables,
         results_dict,
         write_decomposition_figure,
         write_figures,
         write_tables_csv,
+        write_traces,
     )
 
     spec = scenario.spec
@@ -104,37 +135,34 @@ def run_welding_cell(
     k = int(np.argmin(cell.timing.beta_min))
     betas = np.linspace(cell.timing.beta_min[k], 1.0, 25)
     rows = {T: decomposition(cell, k, betas, T) for T in BRAKE_DELAYS_S}
-    with atomic_output_dir(out_dir) as tmp:
+
+    def record(rec) -> None:  # the strategies of the trace files (none: O1-O6)
+        from energy_sim.report.rerun import record_cell
+
+        record_cell(rec, setup, study, list(spec.traces) or None)
+
+    with atomic_output_dir(out_dir) as tmp, _recorded(recording, tmp, scenario.name, record):
         write_json(tmp / "results.json", results_dict(study, scenario.name))
         write_tables_csv(study, tmp)
         write_figures(study, tmp)
         write_decomposition_figure(rows, names[k], tmp / "decomposition.png")
-        for j, rs in enumerate(study.robots):
-            for strat in spec.traces:
-                e = rs.runs[strat]
-                run = cell.robots[j].period(e.beta, e.T_b_s, cell.timing)
-                write_trace_csv(
-                    tmp / f"trace_{rs.name}_{strat}.csv", run.trace, cell.axis_columns(j, run)
-                )
-                if study.forward:  # dynamics: forward — the simulated period beside it
-                    fwd = study.forward[strat][j]
-                    write_trace_csv(
-                        tmp / f"trace_{rs.name}_{strat}_forward.csv",
-                        fwd.trace,
-                        forward_axis_columns(cell, j, fwd),
-                    )
+        write_traces(study, cell, spec.traces, tmp, spec.traces_format)
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
     return report
 
 
 def run_calibration(
-    scenario: Scenario, out_dir: Path, quiet: bool = False, max_samples: int | None = None
+    scenario: Scenario,
+    out_dir: Path,
+    quiet: bool = False,
+    max_samples: int | None = None,
+    recording: RecordingOutput | None = None,
 ) -> str:
     """Fit a base scenario's values to logs/targets; calibrated.yaml, results, figures.
 
     The base scenario is built with the builders' default resource bound
-    (``DEFAULT_MAX_SAMPLES``); ``max_samples`` is accepted for the common job
-    signature.
+    (``DEFAULT_MAX_SAMPLES``); ``max_samples`` and ``recording`` are accepted for
+    the common job signature (a calibration records nothing).
     """
     from energy_sim.calibration import build_calibration
     from energy_sim.report.calibration import (
@@ -157,7 +185,8 @@ def run_calibration(
 
 
 #: The job run for each scenario kind.
-JOBS: dict[str, Callable[[Scenario, Path, bool, int | None], str]] = {
+#: (scenario, out_dir, quiet, max_samples, recording) -> report.
+JOBS: dict[str, Callable[..., str]] = {
     "cartesian_axis": run_cartesian_axis,
     "robot_program": run_robot_program,
     "welding_cell": run_welding_cell,
@@ -201,6 +230,18 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"refuse runs needing more than N samples per trace (default {DEFAULT_MAX_SAMPLES:,};"
         " 0: no bound; see docs/reliability.md)",
     )
+    parser.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        metavar="PATH.rrd",
+        help="also write a rerun recording of the run (open it with `rerun PATH.rrd`)",
+    )
+    parser.add_argument(
+        "--spawn",
+        action="store_true",
+        help="open a rerun viewer on the recording, if one can start here",
+    )
     return parser
 
 
@@ -222,8 +263,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         scenario = load_scenario(args.scenario)
         out_dir = args.out if args.out is not None else Path("runs") / scenario.name
         out_dir = check_output_dir(out_dir)  # before any work: refuse foreign folders
+        recording = _recording(args.rerun, args.spawn, out_dir)  # also before any work
         with mujoco_warnings() as warned:
-            report = JOBS[scenario.spec.kind](scenario, out_dir, args.quiet, args.max_samples)
+            report = JOBS[scenario.spec.kind](
+                scenario, out_dir, args.quiet, args.max_samples, recording
+            )
         if warned:
             _stderr(f"energy-sim: warning: {summarise_warnings(warned)}")
     except EnergySimError as exc:
@@ -235,12 +279,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         print(report)
         print(f"\nwrote {out_dir}/")
+        if recording is not None and recording.path is not None:
+            print(f"wrote {recording.path} (open it with: rerun {recording.path})")
         sys.stdout.flush()
     except BrokenPipeError:  # e.g. piped into head: the outputs are written
         _silence_stdout()
     except KeyboardInterrupt:
         _stderr(f"energy-sim: interrupted; the outputs are complete in {out_dir}/")
         return EXIT_INTERRUPTED
+    if recording is not None and recording.path is not None:
+        recording.open_viewer()  # --spawn: a viewer on the complete file
     return EXIT_OK
 
 
@@ -278,8 +326,8 @@ def summarise_warnings(warned: Sequence[str]) -> str:
 def _with_file(exc: EnergySimError, scenario: Scenario | None) -> str:
     """The message, led by the scenario file if the run phase did not name it."""
     text = str(exc)
-    if scenario is None or str(scenario.path) in text:
-        return text
+    if scenario is None or str(scenario.path) in text or text.startswith("--"):
+        return text  # named already, or about a command-line option (--out, --rerun)
     return f"{scenario.path}: {text}"
 
 
@@ -299,6 +347,23 @@ def _silence_stdout() -> None:
         os.dup2(devnull, sys.stdout.fileno())
     except (OSError, ValueError):
         pass
+
+
+def _recorded(recording: RecordingOutput | None, run_dir: Path, name: str, record):
+    """Context: ``record(rec)`` runs beside the job's other outputs (nothing without the flags)."""
+    return recording.background(run_dir, record, name) if recording is not None else nullcontext()
+
+
+def _recording(path: Path | None, spawn: bool, out_dir: Path) -> RecordingOutput | None:
+    """The checked ``--rerun``/``--spawn`` target (None without them: rerun stays unimported)."""
+    if path is None and not spawn:
+        return None
+    from energy_sim.report.recording import RecordingOutput
+
+    recording = RecordingOutput.check(path, spawn, out_dir)
+    if recording.warning:
+        print(f"energy-sim: warning: {recording.warning}", file=sys.stderr)
+    return recording
 
 
 def console_main() -> None:

@@ -133,7 +133,7 @@ def test_cli_runs_the_cell_forward(short_yaml, tmp_path, capsys):
         for robot in strat["robots"].values():
             assert robot["tracking"]["servo"] == {"bandwidth_hz": 8.0, "damping_ratio": 1.0}
             assert max(robot["tracking"]["torque_deviation_pct"].values()) < 0.1
-    assert (out / "trace_R1_O6_forward.csv").is_file()
+    assert (out / "trace_R1_O6_forward.parquet").is_file()
 
 
 def test_an_unstable_cell_servo_exits_2(short_yaml, tmp_path, capsys):

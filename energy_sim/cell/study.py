@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
+from energy_sim.cell.layout import RobotPlacement
 from energy_sim.cell.period import Cell, PeriodEnergy
 from energy_sim.cell.timing import (
     LIFETIME_YEARS,
@@ -154,6 +155,8 @@ class CellSetup:
     With ``forward`` settings (``dynamics: forward``), every strategy's chosen
     (β, T_b) per robot is then simulated forward (:mod:`energy_sim.cell.forward`)
     at the physics step ``dt_s``, the robots at ``placements``.
+    ``placements``: where the robots stand (:class:`~energy_sim.cell.layout.RobotPlacement`,
+    in the order of ``cell.robots``), for the 3D scene of a recording; None if unknown.
     """
 
     cell: Cell

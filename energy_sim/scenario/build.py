@@ -136,7 +136,7 @@ def build_cell(
         check_cell_clearance(scenario, spec.clearance_m)
     forward = spec.forward_settings()
     if forward is None:
-        return CellSetup(cell, spec.study_settings())
+        return CellSetup(cell, spec.study_settings(), placements=spec.placements())
     from energy_sim.robot.forward import check_servo
 
     for robot in cell.robots:

@@ -88,6 +88,7 @@ class RobotProgramScenario(ForwardKeys):
     dynamics: Dynamics = "inverse"  # forward: MuJoCo simulates the arm at the step dt_s
     servo: ServoParams = DEFAULT_SERVO  # the joints' position loop (forward only)
     forward_loop: LoopKind = "coupled"  # the drive chain in the step loop, or recorded
+    traces_format: Literal["parquet", "csv"] = "parquet"  # trace file format (energy_sim.io.traces)
 
     @field_validator("dt_s")
     @classmethod

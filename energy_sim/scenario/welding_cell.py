@@ -71,6 +71,7 @@ class WeldingCellScenario(ForwardKeys):
     brake_wear: BrakeWearSpec = BrakeWearSpec()
     clearance_m: float | None = Field(default=0.30, le=100.0)  # least distance between robots
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
+    traces_format: Literal["parquet", "csv"] = "parquet"  # trace file format (energy_sim.io.traces)
     robots: dict[str, CellRobotSpec]
     #: free-form block for YAML anchors shared by the robots (e.g. ``&cell_motors``);
     #: not read otherwise
