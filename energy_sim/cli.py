@@ -67,10 +67,28 @@ def run_robot_program(
     recording: RecordingOutput | None = None,
 ) -> str:
     """One robot's program through MuJoCo and the drive chain; traces to Parquet or CSV."""
+    from tqdm import tqdm
+
     from energy_sim.report.robot import format_report, results_dict, write_figure, write_outputs
 
+    forward = scenario.spec.dynamics == "forward"
+    # stages: build (plan), [plan, split, drive: inverse only], traces, figure
+    bar = tqdm(
+        total=3 + (0 if forward else 3),
+        disable=quiet,
+        desc="robot program",
+        unit="stage",
+        file=sys.stderr,
+        leave=False,
+    )
+
+    def progress(msg: str) -> None:
+        bar.set_postfix_str(msg)
+        bar.update()
+
     setup = build_robot(scenario, max_samples=max_samples)
-    run = setup.run()
+    progress("built")
+    run = setup.run(progress=progress)
     peak = setup.robot.motor_peak_torque_Nm()
     report = format_report(run, peak)
 
@@ -83,8 +101,11 @@ def run_robot_program(
         fmt = scenario.spec.traces_format
         write_json(tmp / "results.json", results_dict(run, scenario.name, peak, fmt))
         write_outputs(run, tmp, fmt)
+        progress("traces written")
         write_figure(run, tmp / "power.png")
+        progress("figure drawn")
         (tmp / "report.txt").write_text(report + "\n", encoding="utf-8")
+    bar.close()
     return report
 
 

@@ -239,7 +239,7 @@ def test_no_transfer_time(cell):
     ("edit", "message"),
     [
         (lambda d: d.update(standstill_dt_s=0.0005), "standstill_dt_s = 0.0005 s: must be >= dt_s"),
-        (lambda d: d.update(clearance_m=-1.0), "clearance_m = -1.0 m: must be >= 0"),
+        (lambda d: d.update(clearance_m=-1.0), "clearance_m = -1.0: must be in [0, 100] m"),
         (
             lambda d: d["robots"]["R2"]["robot"].update(brakes={"T_b_s": 1.0}),
             "robots.R2.robot.brakes: not used in a welding cell",

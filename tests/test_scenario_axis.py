@@ -56,7 +56,7 @@ BAD = [
     ("dt_s", "1 ms", "dt_s = '1 ms': input should be a valid number"),
     ("dt_s", -0.001, "dt_s = -0.001 s: must be in [1e-6, 0.05] s"),
     ("dt_s", 0.5, "dt_s = 0.5 s: must be in [1e-6, 0.05] s"),
-    ("path_length_m", 0, "path_length_m = 0.0: must be > 0"),
+    ("path_length_m", 0, "path_length_m = 0: must be > 0 and <= 100 m"),
     ("axis.incline_deg", 95, "axis.incline_deg = 95.0 deg: must be in [-90, 90]"),
     ("axis.torque_constant_Nm_per_A", "1.15 Nm/A", "axis.torque_constant_Nm_per_A = '1.15 Nm/A'"),
     ("test_t1.T_s", -1.0, "test_t1.T_s = -1.0 s: must be in [0.001, 10000]"),

@@ -30,13 +30,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from energy_sim.checks import SCHEMA_CONFIG, check_range
+from energy_sim.checks import SCHEMA_CONFIG, Limit, check_range
 from energy_sim.exceptions import ModelError, ParameterError
 
 #: Largest physics step of a forward simulation [s]: the drive chain samples at
@@ -56,6 +56,10 @@ class ServoParams:
     """
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "bandwidth_hz": Limit(0.1, 100.0, "Hz"),
+        "damping_ratio": Limit(0.1, 5.0),
+    }
 
     bandwidth_hz: float = 10.0
     damping_ratio: float = 1.0

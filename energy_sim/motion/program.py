@@ -48,7 +48,13 @@ from energy_sim.checks import (
     positive,
 )
 from energy_sim.exceptions import ParameterError, TrajectoryError
-from energy_sim.motion.trajectory import AxisLimits, PtpMove, check_override, plan_ptp
+from energy_sim.motion.trajectory import (
+    MIN_OVERRIDE,
+    AxisLimits,
+    PtpMove,
+    check_override,
+    plan_ptp,
+)
 
 
 @dataclass(frozen=True)
@@ -56,6 +62,8 @@ class PtpStep:
     """Synchronized point-to-point move to the named pose ``to`` at an override ratio."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    #: (enforced by check_override, with the message naming (0, 1])
+    LIMITS: ClassVar[dict[str, Limit]] = {"override": Limit(MIN_OVERRIDE, 1.0)}
 
     to: str
     override: float = 1.0  #: the move's own override ratio, in (0, 1]
@@ -92,6 +100,7 @@ class HomeStep:
     """The last move, from the last process point home; β = ``override``."""
 
     __pydantic_config__ = SCHEMA_CONFIG
+    LIMITS: ClassVar[dict[str, Limit]] = {"override": Limit(MIN_OVERRIDE, 1.0)}
 
     override: float = 1.0  #: override ratio β of the move home, in (0, 1]
     type: Literal["home"] = "home"
@@ -112,6 +121,12 @@ class PayloadStep:
     """
 
     __pydantic_config__ = SCHEMA_CONFIG
+    #: those of PayloadParams (inertia entries: MAX_INERTIA_KG_M2, and physical)
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "mass_kg": Limit(1e-3, 2000.0, "kg"),
+        "com_m": Limit(-5.0, 5.0, "m"),
+        "inertia_kg_m2": Limit(-1e4, 1e4, "kg m^2"),
+    }
 
     mass_kg: float
     com_m: tuple[float, float, float]
@@ -120,6 +135,7 @@ class PayloadStep:
 
     def __post_init__(self) -> None:
         check_positive("mass_kg", self.mass_kg, "kg")
+        check_limits(self)
         object.__setattr__(self, "com_m", check_vector("com_m", self.com_m, 3, "m"))
         object.__setattr__(
             self, "inertia_kg_m2", check_inertia("inertia_kg_m2", self.inertia_kg_m2)

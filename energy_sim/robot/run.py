@@ -16,6 +16,7 @@ the loads at its start (the drive chain's rectangle rule); the last sample
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
@@ -94,17 +95,24 @@ def program_mechanics(
     home_override: float | None = None,
     *,
     max_samples: int | None = MAX_SAMPLES,
+    progress: Callable[[str], None] | None = None,
 ) -> ProgramMechanics:
     """Plan and sample ``program`` (Ruckig) and split its loads (MuJoCo).
 
     Refuses (ResourceError) a program needing more than ``max_samples`` samples
     before allocating them, and (TrajectoryError) a sample outside a joint range.
+    ``progress`` is told each finished stage (for long programs).
     """
     p = robot.plan(program, home_override)
     check_samples(p, dt_s, hold_until_s, None, max_samples)
+    if progress:
+        progress(f"planned {len(p.segments)} steps (Ruckig)")
     motion = p.sample(dt_s, hold_until_s)
     robot.check_motion(p, motion)
-    return ProgramMechanics(p, motion, robot.split(p, motion))  # piece by piece per load
+    split = robot.split(p, motion)  # piece by piece per load
+    if progress:
+        progress(f"{len(motion.t):,} samples split (MuJoCo)")
+    return ProgramMechanics(p, motion, split)
 
 
 def run_program(
@@ -174,8 +182,13 @@ class RobotSetup:
     #: {home_override: ProgramMechanics} of the last run (one entry), shared by with_params
     _mechanics: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def run(self, home_override: float | None = None) -> RobotRun:
-        """:func:`run_program` (or its forward counterpart) with this setup's program and steps."""
+    def run(
+        self, home_override: float | None = None, progress: Callable[[str], None] | None = None
+    ) -> RobotRun:
+        """:func:`run_program` (or its forward counterpart) with this setup's program and steps.
+
+        ``progress`` is told each finished stage of an inverse-dynamics run.
+        """
         if self.forward is not None:
             from energy_sim.robot.forward import run_program_forward
 
@@ -191,12 +204,16 @@ class RobotSetup:
                 self.hold_until_s,
                 home_override,
                 max_samples=self.max_samples,
+                progress=progress,
             )
             self._mechanics.clear()
             self._mechanics[home_override] = mech
-        return run_program(
+        run = run_program(
             self.robot, self.program, self.dt_s, self.hold_until_s, home_override, mech
         )
+        if progress:
+            progress("drive chain")
+        return run
 
     def with_params(self, params: RobotParams) -> RobotSetup:
         """This setup with other robot parameters; MuJoCo and Ruckig are not run again

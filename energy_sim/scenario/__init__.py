@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from energy_sim.exceptions import ModelError, ScenarioError
-from energy_sim.scenario.base import read_yaml, validate
+from energy_sim.scenario.base import check_magnitudes, read_yaml, validate
+from energy_sim.scenario.limits import MAX_MAGNITUDE, key_rules
 
 
 def schemas() -> dict[str, type]:
@@ -74,6 +75,7 @@ def load_scenario(path: str | Path) -> Scenario:
         allowed = ", ".join(sorted(kinds))
         what = "missing" if kind is None else f"= {kind!r}: unknown"
         raise ScenarioError(f"{path}: kind {what}; allowed kinds: {allowed}")
+    check_magnitudes(data, str(path), MAX_MAGNITUDE, key_rules(kinds[kind]))
     spec = validate(kinds[kind], data, str(path))
     return Scenario(spec=spec, path=path.resolve(), name=spec.name or path.stem)
 

@@ -13,6 +13,7 @@ what is allowed.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import typing
 from pathlib import Path
@@ -176,6 +177,50 @@ def validate(model: type[BaseModel], data: dict[str, Any], source: str) -> Any:
     return spec
 
 
+def check_magnitudes(
+    data: Any,
+    source: str,
+    limit: float,
+    rules: dict[str, str] | None = None,
+    path: tuple = (),
+) -> None:
+    """Raise ScenarioError at the first finite number beyond ±``limit`` in ``data``.
+
+    A backstop before validation (docs/limits.md): no quantity of these models
+    comes near it, and an extreme number (1e308) cannot overflow a check.
+    ``rules``: {key pattern: rule} of :func:`energy_sim.scenario.limits.key_limits`
+    (``[]`` for any list index or mapping key), to name the key's own range.
+    """
+    patterns = [(re.compile(_pattern(k)), r) for k, r in (rules or {}).items() if r]
+    stack = [(data, path)]
+    while stack:
+        node, where = stack.pop()
+        if isinstance(node, dict):
+            stack.extend((v, (*where, k)) for k, v in reversed(list(node.items())))
+        elif isinstance(node, list):
+            stack.extend((v, (*where, i)) for i, v in reversed(list(enumerate(node))))
+        elif isinstance(node, int | float) and not isinstance(node, bool):
+            try:
+                big = abs(node) > limit and not math.isinf(node)
+            except OverflowError:  # an int beyond float range
+                big = True
+            if big:
+                plain = ".".join(str(p) for p in where)
+                rule = next((r for rx, r in patterns if rx.fullmatch(plain)), None)
+                if rules is not None and rule is None:
+                    continue  # not a numeric key of the schema: validation names it
+                what = rule or (
+                    f"beyond ±{limit:g}, the largest number a scenario may hold "
+                    "(each key's range: docs/limits.md)"
+                )
+                raise ScenarioError(f"{source}: {_dotted(list(where))} = {_short(node)}: {what}")
+
+
+def _pattern(key: str) -> str:
+    """A documented key (``robots[].program.steps[].override``) as a regex over dotted paths."""
+    return r"\.[^.]+".join(re.escape(part) for part in key.split("[]")) + r"(\.\d+)?"
+
+
 def check_no_coercion(raw: Any, value: Any, source: str, path: tuple = ()) -> None:
     """Raise ScenarioError where a YAML string or boolean became a number (or a number a bool)."""
     if isinstance(raw, dict):
@@ -227,6 +272,8 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
         elif kind == "value_error":
             msg = str(err["ctx"]["error"]) if "ctx" in err else err["msg"]
             parts.append(_merge_path(path, msg))
+        elif kind in _BOUND_ERRORS and (rule := _documented_rule(model, loc)):
+            parts.append(f"{path} = {_short(err.get('input'))}: {rule}")  # docs/limits.md
         elif kind in ("union_tag_invalid", "union_tag_not_found"):
             tags = ", ".join(_union_tags(node))
             value = err.get("input")
@@ -240,6 +287,22 @@ def format_validation_error(exc: pydantic.ValidationError, model: type) -> str:
                 msg += "; give a plain number in the unit the key names (SI)"
             parts.append(f"{path} = {_short(value)}: {msg}")
     return "; ".join(parts)
+
+
+_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def _documented_rule(model: type, loc: list) -> str:
+    """The documented range of the key at ``loc`` ("" if none): the whole range, both sides."""
+    from energy_sim.scenario.limits import key_rules
+
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        return ""
+    plain = ".".join(str(p) for p in loc)
+    for key, rule in key_rules(model).items():
+        if rule and re.fullmatch(_pattern(key), plain):
+            return rule
+    return ""
 
 
 def _merge_path(path: str, msg: str) -> str:

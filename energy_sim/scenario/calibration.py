@@ -38,14 +38,17 @@ class MeasuredLogSpec(StrictModel):
     power_csv: str = Field(min_length=1)  #: CSV with columns t_s, P_ac_W (others ignored)
     robot: str | None = None  #: welding cell: the robot the meter measured
     strategy: Strategy | None = None  #: welding cell: the strategy the cell ran (O1-O6)
-    beta: float | None = None  #: welding cell O4-O6: the override the cell ran (default β_opt)
-    t0_s: float = 0.0  #: time in the log [s] at which the program (or the period) starts
+    #: welding cell O4-O6: the override the cell ran (default β_opt)
+    beta: float | None = Field(default=None, gt=0, le=1)
+    #: time in the log [s] at which the program (or the period) starts
+    t0_s: float = Field(default=0.0, ge=-1e6, le=1e6)
     #: what a sample holds: the mean power up to the next sample, or the power at its stamp
     samples: Literal["mean", "instant"] = "mean"
     #: the log's time shift is fitted within ±align_s [s]; default two sample intervals, 0: off
     align_s: float | None = Field(default=None, ge=0, le=60.0)
-    sigma_W: float | None = None  #: uncertainty of one window mean [W]; default 1 % of mean P
-    weight: float = Field(default=1.0, ge=0)
+    #: uncertainty of one window mean [W]; default 1 % of mean P
+    sigma_W: float | None = Field(default=None, gt=0, le=1e7)
+    weight: float = Field(default=1.0, ge=0, le=1e6)
 
     @model_validator(mode="after")
     def _check(self) -> MeasuredLogSpec:
@@ -66,12 +69,13 @@ class TargetSpec(StrictModel):
     """A number the calibrated model should give (``value`` in the quantity's unit)."""
 
     quantity: Quantity
-    value: float
+    value: float = Field(ge=-1e9, le=1e9)
     robot: str | None = None  #: welding cell: the robot; omitted: the whole cell
     strategy: Strategy | None = None  #: E_kJ and change_pct: the strategy
-    T_b_s: float | None = None  #: beta_opt: the brake delay (20, 5 or 0.1 s)
-    weight: float = Field(default=1.0, ge=0)
-    sigma: float | None = None  #: uncertainty in the quantity's unit (defaults: docs)
+    T_b_s: float | None = Field(default=None, ge=0, le=1e6)  #: beta_opt: the brake delay [s]
+    weight: float = Field(default=1.0, ge=0, le=1e6)
+    #: uncertainty in the quantity's unit (defaults: docs)
+    sigma: float | None = Field(default=None, gt=0, le=1e9)
 
     @model_validator(mode="after")
     def _check(self) -> TargetSpec:
@@ -106,9 +110,10 @@ class ParameterSpec(StrictModel):
     """One value to fit: its dotted key, bounds and (optionally) its start."""
 
     key: str = Field(min_length=1)
-    min: float
-    max: float
-    start: float | None = None  #: default: the base scenario's value (or its default)
+    min: float = Field(ge=-1e12, le=1e12)
+    max: float = Field(ge=-1e12, le=1e12)
+    #: default: the base scenario's value (or its default)
+    start: float | None = Field(default=None, ge=-1e12, le=1e12)
 
     @model_validator(mode="after")
     def _check(self) -> ParameterSpec:

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, field_validator
 
 from energy_sim.axis.model import AxisMotionLimits, AxisParams
 from energy_sim.axis.study import TestT1Config, TestTConfig
-from energy_sim.checks import MIN_STEP_S, number
+from energy_sim.checks import MIN_STEP_S, Limit, number
 from energy_sim.scenario.base import StrictModel
 
 DEFAULT_MODEL = ("cartesian_axis", "scene.xml")
@@ -45,12 +45,17 @@ class AxisReference(StrictModel):
 class CartesianAxisScenario(StrictModel):
     """One axis, its drive, and the two minimum-energy tests of Carabin Sec. 3."""
 
+    #: checked by the validators below (documented in docs/limits.md)
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "dt_s": Limit(MIN_STEP_S, 0.05, "s"),
+    }
+
     kind: Literal["cartesian_axis"]
     name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     model: str | None = None  # MJCF path, relative to the scenario file; None: bundled
     axis: AxisParams = AxisParams()
-    path_length_m: float = Field(default=0.25, le=100.0)  # L, Carabin Sec. 4.1 [m]
+    path_length_m: float = Field(default=0.25, gt=0, le=100.0)  # L, Carabin Sec. 4.1 [m]
     dt_s: float = 1e-3  # sample step of the simulated profiles
     profiles: tuple[KindName, ...] = ("trapezoidal", "cycloidal")
     # Limits of the ruckig profile; None: derived from the drive (AxisMotionLimits.from_drive)

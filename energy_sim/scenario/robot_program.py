@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
-from energy_sim.checks import MIN_STEP_S, number
+from energy_sim.checks import MIN_STEP_S, Limit, number
 from energy_sim.dynamics.servo import DEFAULT_SERVO, MAX_TIMESTEP_S, ServoParams
-from energy_sim.motion.program import HomeStep, PayloadStep, ProgramSpec, PtpStep, StandstillStep
+from energy_sim.motion.program import (
+    MAX_POSE_DEG,
+    HomeStep,
+    PayloadStep,
+    ProgramSpec,
+    PtpStep,
+    StandstillStep,
+)
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
 
@@ -59,6 +66,11 @@ class ForwardKeys(StrictModel):
 class ProgramSchema(StrictModel):
     """A program: named joint poses [deg] and its steps; ``spec`` is the physics object."""
 
+    #: documented here, checked by ProgramSpec (the joint ranges: when the robot plans)
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "poses_deg": Limit(-MAX_POSE_DEG, MAX_POSE_DEG, "deg"),
+    }
+
     poses_deg: dict[str, tuple[float, ...]]
     home_pose: str = "home"
     steps: tuple[Step, ...]
@@ -78,13 +90,18 @@ class ProgramSchema(StrictModel):
 class RobotProgramScenario(ForwardKeys):
     """Sample the program, split its loads in MuJoCo, run the drive chain, write traces."""
 
+    #: checked by the validators below (documented in docs/limits.md)
+    LIMITS: ClassVar[dict[str, Limit]] = {"dt_s": Limit(MIN_STEP_S, 0.05, "s")}
+
     kind: Literal["robot_program"]
     name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     robot: RobotParams = RobotParams()
     program: ProgramSchema
     dt_s: float = 1e-3  # sample step [s] (the move home: dt/β, see energy_sim.motion.program)
-    hold_until_s: float | None = Field(default=None, le=1e6)  # wait at home until this time [s]
+    hold_until_s: float | None = Field(
+        default=None, gt=0, le=1e6
+    )  # wait at home until this time [s]
     dynamics: Dynamics = "inverse"  # forward: MuJoCo simulates the arm at the step dt_s
     servo: ServoParams = DEFAULT_SERVO  # the joints' position loop (forward only)
     forward_loop: LoopKind = "coupled"  # the drive chain in the step loop, or recorded

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Field, field_validator, model_validator
 
 from energy_sim.cell.study import StudySettings
-from energy_sim.checks import MIN_STEP_S, number
+from energy_sim.checks import MIN_STEP_S, Limit, number
 from energy_sim.dynamics.servo import DEFAULT_SERVO, ServoParams
 from energy_sim.robot.params import RobotParams
 from energy_sim.scenario.base import StrictModel
@@ -60,16 +60,22 @@ class BrakeWearSpec(StrictModel):
 class WeldingCellScenario(ForwardKeys):
     """Robots without shared workspace; R1..Rm in order, the leader sets t_gc (43)."""
 
+    #: checked by the validators below (documented in docs/limits.md)
+    LIMITS: ClassVar[dict[str, Limit]] = {
+        "dt_s": Limit(MIN_STEP_S, 0.05, "s"),
+        "standstill_dt_s": Limit(MIN_STEP_S, 0.5, "s"),
+    }
+
     kind: Literal["welding_cell"]
     name: str | None = Field(default=None, min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
-    transfer_time_s: float = Field(default=6.0, le=1e5)  # t_t: car body transfer [s]
+    transfer_time_s: float = Field(default=6.0, ge=0, le=1e5)  # t_t: car body transfer [s]
     dt_s: float = 1e-3  # sample step of the moves [s]
     standstill_dt_s: float = 0.05  # step in standstills after 0.2 s at dt_s [s]
     beta_grid_step: float = Field(default=0.02, ge=0.001, le=0.1)  # β grid; Brent refines it
     workers: int = Field(default=1, ge=1, le=64)  # processes for the β searches (fork)
     brake_wear: BrakeWearSpec = BrakeWearSpec()
-    clearance_m: float | None = Field(default=0.30, le=100.0)  # least distance between robots
+    clearance_m: float | None = Field(default=0.30, ge=0, le=100.0)  # least distance between robots
     traces: tuple[Literal["O1", "O2", "O3", "O4", "O5", "O6"], ...] = ("O1", "O6")
     traces_format: Literal["parquet", "csv"] = "parquet"  # trace file format (energy_sim.io.traces)
     robots: dict[str, CellRobotSpec]
