@@ -21,6 +21,8 @@ checked to stay inside the joint ranges instead.
 from __future__ import annotations
 
 import copy
+import os
+import weakref
 from typing import NamedTuple
 
 import mujoco
@@ -61,7 +63,23 @@ class InverseDynamics:
         self._m = _unconstrained_copy(model)
         self.nv = model.nv
         self.chunk = int(chunk)
-        self._batch = mujoco.batch.Batch(self._m, 2 * self.chunk, nthread=nthread)
+        self.nthread = int(nthread)
+        self._make_batch()
+        self._rows = np.repeat(np.arange(self.nv), self._m.M_rownnz)
+        self._cols = np.asarray(self._m.M_colind, dtype=int).copy()
+
+    def _make_batch(self) -> None:
+        """The batch and its bound fields, owned by this process.
+
+        ``mujoco.batch`` runs on threads; a forked process (the background
+        recording, :mod:`energy_sim.report.recording`) inherits their state but
+        not the threads, and a call there — even on a new batch — can wait
+        forever (seen with mujoco 4.1). A forked process therefore evaluates the
+        same rows serially (:class:`_SerialBatch`, bit-identical: tested).
+        """
+        self._pid = os.getpid()
+        self._batch = mujoco.batch.Batch(self._m, 2 * self.chunk, nthread=self.nthread)
+        _LIVE.add(self)
         # Register every output field before the first call (outputs are copied
         # out after each call only once bound).
         self._qpos = self._batch.bind("qpos")
@@ -69,11 +87,21 @@ class InverseDynamics:
         self._M = self._batch.bind("M")
         self._bias = self._batch.bind("qfrc_bias")
         self._passive = self._batch.bind("qfrc_passive")
-        self._rows = np.repeat(np.arange(self.nv), self._m.M_rownnz)
-        self._cols = np.asarray(self._m.M_colind, dtype=int).copy()
+
+    def _owned(self) -> None:
+        """In a forked process, the batch's calls are made serially in this thread."""
+        if self._pid != os.getpid():
+            self._pid = os.getpid()
+            _INHERITED.append(self._batch)  # kept: see _keep_inherited_batches
+            self._batch = _SerialBatch(self._m, 2 * self.chunk)
+            for name in ("qpos", "qvel", "M", "qfrc_bias", "qfrc_passive"):
+                bound = self._batch.bind(name)
+                bound[:] = getattr(self, _BOUND[name])
+                setattr(self, _BOUND[name], bound)
 
     def split(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> SplitTorques:
         """τ_I and τ_g along a trajectory; inputs and outputs have shape (N, nv)."""
+        self._owned()
         q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
         n = q.shape[0]
         if q.shape != (n, self._m.nq) or qd.shape != (n, self.nv) or qdd.shape != (n, self.nv):
@@ -89,6 +117,7 @@ class InverseDynamics:
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """τ_g = g(q) + e(q) (N, nv) [N·m] at poses ``q`` (N, nq): the split's τ_g alone."""
+        self._owned()
         q = np.atleast_2d(np.asarray(q, dtype=float))
         if q.ndim != 2 or q.shape[1] != self._m.nq:
             raise ParameterError(f"q shape {q.shape}: need (N, {self._m.nq})")
@@ -121,6 +150,59 @@ class InverseDynamics:
         # τ = M q̈ + bias(q, q̇) − passive(q): as mj_inverse without constraints.
         tau_g[:] = self._bias[c : c + k] - self._passive[c : c + k]
         tau_I[:] = Mqdd + self._bias[:k] - self._passive[:k] - tau_g
+
+
+#: Every InverseDynamics of this process, and the batches a forked process inherited.
+_LIVE: weakref.WeakSet[InverseDynamics] = weakref.WeakSet()
+_INHERITED: list = []
+
+
+def _keep_inherited_batches() -> None:
+    """In a forked child: keep every inherited batch referenced for good.
+
+    A batch's destructor joins its threads, which the child does not have, so
+    freeing one there (an InverseDynamics going out of scope) would wait forever.
+    The child ends without running it (``os._exit`` in multiprocessing).
+    """
+    _INHERITED.extend(inv._batch for inv in list(_LIVE))
+
+
+os.register_at_fork(after_in_child=_keep_inherited_batches)
+
+#: the attribute holding each bound field
+_BOUND = {
+    "qpos": "_qpos",
+    "qvel": "_qvel",
+    "M": "_M",
+    "qfrc_bias": "_bias",
+    "qfrc_passive": "_passive",
+}
+
+
+class _SerialBatch:
+    """The part of ``mujoco.batch.Batch`` that :class:`InverseDynamics` uses, on one
+    MjData in the calling thread: ``bind`` and ``forward(ids, stage=VEL)``."""
+
+    def __init__(self, model: mujoco.MjModel, nsim: int) -> None:
+        self._m, self._d, self._nsim = model, mujoco.MjData(model), int(nsim)
+        self._fields: dict[str, np.ndarray] = {}
+
+    def bind(self, name: str) -> np.ndarray:
+        shape = np.shape(getattr(self._d, name))
+        return self._fields.setdefault(name, np.zeros((self._nsim, *shape)))
+
+    def forward(self, ids, stage=_VEL) -> None:
+        if stage != _VEL:
+            raise ParameterError(f"stage = {stage!r}: the serial batch computes the velocity stage")
+        m, d, f = self._m, self._d, self._fields
+        derived = [(name, a) for name, a in f.items() if name not in ("qpos", "qvel")]
+        for i in np.asarray(ids):
+            d.qpos[:] = f["qpos"][i]
+            d.qvel[:] = f["qvel"][i]
+            mujoco.mj_fwdPosition(m, d)
+            mujoco.mj_fwdVelocity(m, d)
+            for name, a in derived:
+                a[i] = getattr(d, name)
 
 
 def _unconstrained_copy(model: mujoco.MjModel) -> mujoco.MjModel:
