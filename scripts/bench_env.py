@@ -9,7 +9,7 @@ overhead is the ratio of the two, and the same periods evaluated stage by stage
 The machine is shared: figures vary between runs; the script prints them and
 its verdicts and asserts nothing.
 
-    python scripts/bench_env.py [--steps 1000] [--repeats 3]
+    python scripts/bench_env.py [--steps 1000] [--repeats 3] [--forward-steps 3]
 """
 
 from __future__ import annotations
@@ -99,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument(
+        "--forward-steps", type=int, default=3, help="steps of the forward env (0: skip it)"
+    )
     args = ap.parse_args(argv)
     steps, rep = max(args.steps, 1), max(args.repeats, 1)
     cell = gym.make("energy_sim/WeldingCell-v0").unwrapped
@@ -156,6 +159,21 @@ def main(argv: list[str] | None = None) -> int:
             ("target met" if r >= AXIS_TARGET else "BELOW target") if not kw else "informative"
         )
         print(f"{name:58s} {r:10.0f}  {verdict} (target {AXIS_TARGET:.0f})")
+    if args.forward_steps > 0:  # a whole MuJoCo run of the 49.7 s cycle per step
+        env = gym.make("energy_sim/WeldingCell-v0", dynamics="forward").unwrapped
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(-1, 1, (args.forward_steps, env.n_robots)).astype(np.float32)
+        t = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        wall = (time.perf_counter() - t) / len(actions)
+        period = env.cell.timing.t_gc_s + env.cell.timing.t_t_s
+        name = 'WeldingCell-v0, dynamics="forward" (one cycle in MuJoCo)'
+        print(
+            f"{name:58s} {1 / wall:10.2f}  {wall:.2f} s per step: {period / wall:.0f}x real time "
+            "(informative)"
+        )
     return 0
 
 

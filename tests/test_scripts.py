@@ -54,8 +54,9 @@ def test_random_policy_baseline(repo_root, capsys):
 
 def test_bench_env_prints_rates_and_verdicts(repo_root, capsys):
     tool = load_script(repo_root, "bench_env")
-    assert tool.main(["--steps", "10", "--repeats", "1"]) == 0
+    assert tool.main(["--steps", "10", "--repeats", "1", "--forward-steps", "1"]) == 0
     out = capsys.readouterr().out
+    assert 'dynamics="forward"' in out and "x real time" in out
     for case in ("WeldingCell-v0, beta (T_b = 5 s)", "variability per cycle", "closed form"):
         assert case in out
     assert "target 1000" in out and "target 5000" in out and "env overhead" in out

@@ -20,6 +20,7 @@ periods must be equal (t_gc + t_t, i.e. β inside β_valid).
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import NamedTuple
@@ -47,6 +48,9 @@ from energy_sim.robot.forward import (
 from energy_sim.robot.reference import ProgramReference, grid, payload_events, program_reference
 from energy_sim.robot.tracking import TrackingReport, tracking_report
 
+#: References (the program at one β on the grid) kept per robot, least recently used out.
+REFERENCES_PER_ROBOT = 4
+
 
 class ForwardPeriod(NamedTuple):
     """One robot's period at (β, T_b) simulated forward."""
@@ -63,6 +67,7 @@ class ForwardPeriod(NamedTuple):
     tau_m: np.ndarray  #: (N + 1, 6) applied motor torque [N·m]
     plan: ProgramPlan
     piece: np.ndarray  #: (N + 1,) payload index carried
+    q_ref: np.ndarray | None = None  #: (N + 1, 6) the reference tracked [rad]
 
     @property
     def E_J(self) -> float:
@@ -116,7 +121,9 @@ class CellForward:
             self.settings.servo,
             self.h,
         )
-        self._refs: dict[tuple[int, float], tuple[ProgramPlan, ProgramReference]] = {}
+        self._refs: OrderedDict[tuple[int, float], tuple[ProgramPlan, ProgramReference]] = (
+            OrderedDict()
+        )
 
     def reference(self, k: int, beta: float) -> tuple[ProgramPlan, ProgramReference]:
         """Robot k's program at override β of the move home on the grid (cached)."""
@@ -128,6 +135,10 @@ class CellForward:
             ref = program_reference(robot.robot, plan, self.t)
             check_stability(robot.robot, plan, ref, self.servo.gains[k], self.h, robot.name)
             self._refs[key] = (plan, ref)
+            # ~15 MB each for a 50 s period: the latest REFERENCES_PER_ROBOT per robot
+            while len(self._refs) > REFERENCES_PER_ROBOT * len(self.cell.robots):
+                self._refs.popitem(last=False)
+        self._refs.move_to_end(key)
         return self._refs[key]
 
     def run(
@@ -225,6 +236,7 @@ class CellForward:
                     rec.tau_m[:, k].copy(),
                     plan,
                     ref.piece,
+                    ref.motion.q,
                 )
             )
         return tuple(out)

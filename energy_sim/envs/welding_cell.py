@@ -4,7 +4,9 @@ One step is one production cycle of the cell: the agent sets each robot's
 override ratio β of the move home (and, optionally, its brake release delay
 T_b); the cell's energy over the cycle is the cell study's
 (:meth:`energy_sim.cell.period.CellRobot.energy`, Meike (2), (42)-(50)).
-Design notes: docs/envs.md.
+With ``dynamics="forward"`` MuJoCo runs the cycle instead: all robots in one
+composed model under servo control, the drive chain coupled every physics
+step (:class:`energy_sim.cell.forward.CellForward`). Design notes: docs/envs.md.
 """
 
 from __future__ import annotations
@@ -56,6 +58,10 @@ _ledger_values = attrgetter(*_LEDGER_FIELDS)
 #: Periods remembered per cell: a policy that repeats its action (a deterministic policy
 #: on the nominal cell, a scheduler) evaluates the physics once.
 MEMO_SIZE = 4096
+#: Forward cycles remembered per cell (each costs a whole MuJoCo run of the cycle; only
+#: the energies and tracking figures are kept).
+FORWARD_MEMO_SIZE = 64
+DYNAMICS = ("inverse", "forward")
 
 
 def cell_setup(scenario: str | os.PathLike | Scenario | CellSetup | Cell | None) -> CellSetup:
@@ -120,7 +126,10 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     brakes held longest), and flags it in ``info["action_clipped"]``;
     ``"raise"`` rejects them with ``ParameterError``. :meth:`action_for` gives
     the action of physical values; ``info["beta"]``, ``info["T_b_s"]`` the
-    values applied.
+    values applied. With ``dynamics="forward"`` the cell is simulated on one
+    common grid of the nominal cycle, so no robot can be late: a β below its
+    β_min is raised to β_min (``info["beta_raised"]``, and
+    ``info["action_clipped"]``), or rejected with ``invalid_action="raise"``.
 
     ## Observation Space
 
@@ -151,6 +160,15 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     energy ledger by destination, J, one array (n,) per field), ``period_s``,
     ``late``, ``brake_cycles``, and ``cell_energy_kJ``, ``t_gc_s``, ``t_t_s``.
 
+    With ``dynamics="forward"`` the energies are those of the cycle simulated
+    forward (the forward trace's grid power split at the same phase
+    boundaries: the reward equals minus the forward cell energy to ~1e-13),
+    and ``info`` adds ``dynamics`` ("forward"), ``E_inverse_kJ`` (n,) (the
+    same cycle in the inverse mode, what the default environment returns),
+    ``beta_raised`` (n,), ``max_error_rad``, ``rms_error_rad`` and
+    ``saturation_s`` (n, 6) (the tracking report of each robot,
+    :class:`~energy_sim.robot.tracking.TrackingReport`).
+
     ## Starting State
 
     The scenario's nominal timing, or with ``variability`` a timing drawn
@@ -177,11 +195,18 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
       time, per episode or per cycle); ``True``: ±10 % on each process
       standstill and t_t ∈ [5, 7] s per episode; off by default.
     * ``invalid_action``: ``"clip"`` or ``"raise"`` (Action Space).
+    * ``dynamics``: ``"inverse"`` (the loads of the reference trajectory, the
+      cell study's fast evaluation, ~3000 steps/s) or ``"forward"`` (MuJoCo
+      steps the cell under servo control with the scenario's ``servo``,
+      ``forward_loop`` and ``dt_s``; about one step per 1-2 s of wall time on
+      the bundled cell); default: the scenario's ``dynamics`` key (inverse for
+      a ``Cell`` or ``CellSetup`` without forward settings).
     * ``render_mode``: None only (nothing to render).
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version; the ``dynamics`` argument added later (the default
+      behaviour unchanged).
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012  (Gymnasium's class attribute)
@@ -197,6 +222,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         late_penalty_kJ_per_s: float = 0.0,
         variability: ProductionVariability | dict | bool | None = None,
         invalid_action: Literal["clip", "raise"] = "clip",
+        dynamics: Literal["inverse", "forward"] | None = None,
         render_mode: str | None = None,
     ) -> None:
         if render_mode is not None:
@@ -228,7 +254,16 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         self.variability = ProductionVariability.from_value(variability)
 
-        self.base_cell = cell_setup(scenario).cell
+        setup = cell_setup(scenario)
+        if dynamics is None:
+            dynamics = "inverse" if setup.forward is None else "forward"
+        if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
+            raise ParameterError(f"dynamics = {dynamics!r}: must be 'inverse' or 'forward'")
+        self.dynamics = dynamics
+        self._setup = setup
+        self._forward = None  # the CellForward of the current cell (built on first use)
+        self._forward_memo: dict = {}
+        self.base_cell = setup.cell
         robots = self.base_cell.robots
         n = len(robots)
         self.n_robots = n
@@ -311,10 +346,18 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         n = self.n_robots
         beta = x[:n]
         T_b = x[n:] if self.brake_action else self._T_b.copy()
+        extra: dict[str, Any] = {}
+        if self.dynamics == "forward":
+            beta, clipped, extra = self._forward_step(beta, T_b, clipped)
         values = zip(beta.tolist(), T_b.tolist(), strict=True)
         runs = [self._energy(k, b, T) for k, (b, T) in enumerate(values)]
-        # (n, 4) kJ: the phases of every robot; parts_T (4, n) for the info arrays
-        flat = np.array([p for r in runs for p in r.parts]).reshape(n, len(ROBOT_PARTS))
+        if extra:  # the forward cycle's phases and ledgers in place of the inverse ones
+            flat = extra.pop("_parts_J")
+            ledgers = extra.pop("_ledgers")
+        else:
+            # (n, 4) J: the phases of every robot
+            flat = np.array([p for r in runs for p in r.parts]).reshape(n, len(ROBOT_PARTS))
+            ledgers = [r.ledger for r in runs]
         parts = exact_parts(flat / -1000.0)
         parts_T = parts.T.copy()
         periods = [r.period_s for r in runs]
@@ -331,7 +374,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                 penalty = float(exact_parts(-self.late_penalty_kJ_per_s * excess)) + 0.0
         energy = -parts.sum(axis=1)  # exact (multiples of 2^-36)
         reward = float(parts.sum() + penalty)
-        ledger = np.array([_ledger_values(r.ledger) for r in runs]).T.copy()  # (fields, n)
+        ledger = np.array([_ledger_values(lg) for lg in ledgers]).T.copy()  # (fields, n)
         info = {
             "beta": beta.copy(),
             "T_b_s": T_b.copy(),
@@ -352,6 +395,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             "cycle_time_violation": violation,
             "t_gc_s": self._t_gc_s,
             "t_t_s": cell.timing.t_t_s,
+            **extra,
         }
         self._last_kJ = energy.copy()
         if self.variability.enabled and self.variability.resample == "cycle":
@@ -391,10 +435,60 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             run = self._memo[key] = cell.robots[k].energy(beta, T_b, cell.timing)
         return run
 
+    def _forward_step(self, beta: np.ndarray, T_b: np.ndarray, clipped: bool):
+        """The cycle at (β, T_b) simulated forward (memoised): the applied β, the
+        clipping flag and the info entries (with the parts and ledgers to use)."""
+        cell = self._cell
+        beta_min = np.asarray(cell.timing.beta_min, dtype=float)
+        raised = beta < beta_min
+        if raised.any():
+            if self._actions.invalid == "raise":
+                k = int(np.argmax(raised))
+                raise ParameterError(
+                    f"beta[{self.robot_names[k]}] = {beta[k]!r}: with dynamics='forward' a robot "
+                    f"cannot be late; allowed: beta >= beta_min = {beta_min[k]!r}"
+                )
+            beta = np.where(raised, beta_min, beta)
+            clipped = True
+        key = (tuple(beta.tolist()), tuple(T_b.tolist()))
+        out = self._forward_memo.get(key)
+        if out is None:
+            if len(self._forward_memo) >= FORWARD_MEMO_SIZE:
+                self._forward_memo.clear()
+            if self._forward is None:
+                from energy_sim.cell.forward import CellForward
+
+                s = self._setup
+                self._forward = CellForward(cell, s.forward, s.dt_s, s.placements)
+            runs = self._forward.run(beta.tolist(), T_b.tolist())
+            # what a step reports, not the traces (~36 MB per robot and cycle)
+            out = self._forward_memo[key] = (
+                _forward_parts(cell, runs),
+                [r.ledger for r in runs],
+                np.array([r.E_inverse_J for r in runs]) / 1000.0,
+                np.array([r.tracking.max_error_rad for r in runs]),
+                np.array([r.tracking.rms_error_rad for r in runs]),
+                np.array([r.tracking.saturation_s for r in runs]),
+            )
+        parts, ledgers, E_inverse, max_error, rms_error, saturation = out
+        extra = {
+            "dynamics": "forward",
+            "beta_raised": raised,
+            "E_inverse_kJ": E_inverse.copy(),
+            "max_error_rad": max_error.copy(),
+            "rms_error_rad": rms_error.copy(),
+            "saturation_s": saturation.copy(),
+            "_parts_J": parts.copy(),
+            "_ledgers": list(ledgers),
+        }
+        return beta, clipped, extra
+
     def _set_cell(self, cell: Cell) -> None:
         tm = cell.timing
         self._cell = cell
         self._memo = {}
+        if cell is not getattr(self._forward, "cell", None):
+            self._forward, self._forward_memo = None, {}
         self._t_gc_s = tm.t_gc_s
         self._nominal_s = tm.t_gc_s + tm.t_t_s  # the cycle time t_gc + t_t [s]
         self._timing_obs = np.column_stack(
@@ -449,3 +543,22 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             ]
         )
         return (high * (1.0 + 1e-6) + 1e-6).astype(np.float32)
+
+
+def _forward_parts(cell: Cell, runs) -> np.ndarray:
+    """(n, 4) grid energy [J] of forward periods by the phases of :data:`ROBOT_PARTS`.
+
+    Each physics step counts to the phase its start lies in: the program up to
+    t_o, the move home up to the arrival t_o + t_h/β, the wait with the brakes
+    open up to their closing, then with them closed (the inverse period's
+    instants, :class:`~energy_sim.cell.period.PeriodEnergy`).
+    """
+    out = np.zeros((len(runs), len(ROBOT_PARTS)))
+    for k, run in enumerate(runs):
+        robot = cell.robots[k]
+        inverse = robot.energy(run.beta, run.T_b_s, cell.timing)
+        edges = [robot.timing.t_o_s, inverse.t_prog_end_s, inverse.t_close_s]
+        phase = np.searchsorted(edges, run.trace.t, side="right")  # 0..3
+        energy = np.asarray(run.trace.P_ac) * run.trace.dt
+        out[k] = np.bincount(phase, weights=energy, minlength=len(ROBOT_PARTS))
+    return out

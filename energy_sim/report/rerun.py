@@ -8,12 +8,16 @@ and returns what it recorded (:class:`Recorded`):
 
 * :func:`record_robot` — one ``robot_program`` run: ``robot/P_ac``,
   ``robot/A2/tau_m``, ``robot/APPL_RUN``, …, ``robot/world/<body>``,
-  ``robot/summary``;
+  ``robot/summary``; a forward run adds the tracking error ``robot/A2/q_error``
+  (q − q_ref) and its tracking report in the summary;
 * :func:`record_cell` — welding-cell periods, several runs side by side (the
   strategies O1-O6, or a β sweep, :class:`CellRun`): ``cell/<run>/R2/P_ac``,
   ``cell/<run>/R2/A2/tau_m``, the cell total ``cell/<run>/P_ac``, the robots
   ``cell/<run>/world/R2/<body>`` and the static car body and skid
   ``cell/scene``; ``cell/summary`` (text) and ``cell/summary/E_kJ`` (bars);
+  with ``dynamics: forward`` each strategy's forward periods (the study's
+  ``forward``) as a run of their own, ``cell/<strategy>_forward/R2/P_ac``, …,
+  with the tracking errors ``cell/<strategy>_forward/R2/A2/q_error``;
 * :func:`record_axis` — the Carabin axis: each test's profiles at their
   optimum and comparison point, ``axis/test_T/<kind>/optimum/power`` (and
   ``position``, ``velocity``, ``acceleration``, ``force``, ``torque``,
@@ -48,6 +52,7 @@ from energy_sim.report.rerun_scene import (
 from energy_sim.report.rerun_series import (
     STATE_BITS,
     TOTAL_COLOUR,
+    TRACKING_SIGNAL,
     Series,
     log_style,
     select_columns,
@@ -140,14 +145,14 @@ def record_robot(
     """
     root = _check_name(root, "root")
     cols = trace_columns(run.trace, axis_columns(run.motion, run.loads, run.trace))
-    _record_trace(rec, root, cols, run.motion, columns, "")
+    _record_trace(rec, root, cols, run.motion, columns, "", run.q_ref)
     model = setup.robot.model
     bodies = drawable_bodies(model)
     log_geometry(rec, f"{root}/world", model, bodies)
     q, adr = run.motion.q, axis_indices(model).qpos
     log_poses(rec, f"{root}/world", model, bodies, run.motion.t, q, adr, pose_rate_hz)
     log_text(rec, f"{root}/summary", robot_summary(run, root))
-    recorded = Recorded("robot_program", root)
+    recorded = Recorded("robot_program", root, forward=(root,) if run.q_ref is not None else ())
     if send_blueprint:
         rec.send_blueprint(blueprint(recorded))
     return recorded
@@ -170,8 +175,12 @@ def record_cell(
     :class:`CellRun`; None: the strategies O1-O6. Each robot's period is
     :meth:`~energy_sim.cell.period.CellRobot.period` (the trace) with
     :meth:`~energy_sim.cell.period.CellRobot.period_motion` (motion and loads).
+    Strategies the study also ran forward (``study.forward``) add a run
+    ``<strategy>_forward``: the simulated periods (:mod:`energy_sim.cell.forward`).
     """
     import mujoco
+
+    from energy_sim.cell.forward import forward_axis_columns
 
     root = _check_name(root, "root")
     cell = setup.cell
@@ -180,19 +189,26 @@ def record_cell(
     if clash:
         raise ParameterError(f"robots {clash}: these names are entity paths of the recording")
     plan = _cell_runs(study, runs, len(names))
+    forward = _forward_runs(study, plan)
     mounts = _mounts(setup, names)
     scenery = mujoco.MjModel.from_xml_path(str(mjcf_path("cell", "cell.xml")))
     log_geometry(rec, f"{root}/scene", scenery, drawable_bodies(scenery))
     energies, shapes = {}, {}
-    for r in plan:
+    for r in [*plan, *forward]:
         base = f"{root}/{r.name}"
         betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(names)
         totals, energies[r.name] = [], []
         for k, robot in enumerate(cell.robots):
-            period = robot.period(betas[k], r.T_b_s, cell.timing)
-            motion, loads = robot.period_motion(betas[k], r.T_b_s, cell.timing)
-            cols = trace_columns(period.trace, axis_columns(motion, loads, period.trace))
-            _record_trace(rec, f"{base}/{robot.name}", cols, motion, columns, robot.name)
+            if r in forward:  # the study's forward period of this strategy
+                period = forward[r][k]
+                motion, q_ref = period.motion, period.q_ref
+                cols = trace_columns(period.trace, forward_axis_columns(cell, k, period))
+            else:
+                period = robot.period(betas[k], r.T_b_s, cell.timing)
+                motion, loads = robot.period_motion(betas[k], r.T_b_s, cell.timing)
+                cols = trace_columns(period.trace, axis_columns(motion, loads, period.trace))
+                q_ref = None
+            _record_trace(rec, f"{base}/{robot.name}", cols, motion, columns, robot.name, q_ref)
             world = f"{base}/world/{robot.name}"
             log_mount(rec, world, *mounts[k])
             model = robot.robot.model
@@ -206,8 +222,15 @@ def record_cell(
         s = Series("P_ac_W", "P_ac", f"{r.name} cell P_ac [W]", "W", TOTAL_COLOUR, True)
         log_style(rec, f"{base}/P_ac", s)
         _send(rec, f"{base}/P_ac", t, total)
-    log_cell_summary(rec, root, plan, names, energies, study)
-    recorded = Recorded("welding_cell", root, tuple(r.name for r in plan), tuple(names))
+    runs_all = [*plan, *forward]
+    log_cell_summary(rec, root, runs_all, names, energies, study)
+    recorded = Recorded(
+        "welding_cell",
+        root,
+        tuple(r.name for r in runs_all),
+        tuple(names),
+        tuple(r.name for r in forward),
+    )
     if send_blueprint:
         rec.send_blueprint(blueprint(recorded))
     return recorded
@@ -285,14 +308,42 @@ def cell_total(traces: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndar
     return t, total
 
 
-def _record_trace(rec, base: str, cols: dict, motion: Motion, columns, label: str) -> None:
-    """The selected trace columns and the process-state bits of one robot below ``base``."""
+def _record_trace(
+    rec, base: str, cols: dict, motion: Motion, columns, label: str, q_ref=None
+) -> None:
+    """The selected trace columns and the process-state bits of one robot below ``base``;
+    with ``q_ref`` (a forward run's reference) the tracking error per axis, ``A2/q_error``."""
     n_axes = sum(1 for c in cols if c.endswith("_P_m_W"))
     values = {c: cols[c] for c in select_columns(cols, columns, n_axes)}
     n = len(cols["t_s"])
     for bit in STATE_BITS:
         values[bit] = np.asarray(getattr(motion, bit)[:n], dtype=float)
+    if q_ref is not None:
+        error = motion.q[:n] - q_ref[:n]
+        for i in range(error.shape[1]):
+            values[f"A{i + 1}_{TRACKING_SIGNAL}"] = error[:, i]
     send_series(rec, base, cols["t_s"], values, label=label)
+
+
+def _forward_runs(study, plan: Sequence[CellRun]) -> dict[CellRun, tuple]:
+    """{run ``<strategy>_forward``: the study's forward periods} for the strategies of
+    ``plan`` that the study ran forward, at the strategy's own (β, T_b)."""
+    if study is None or not study.forward:
+        return {}
+    names = {r.name for r in plan}
+    out = {}
+    for r in plan:
+        periods = study.forward.get(r.name)
+        if periods is None:
+            continue
+        betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(periods)
+        if [p.beta for p in periods] != list(betas) or any(p.T_b_s != r.T_b_s for p in periods):
+            continue  # a CellRun named like a strategy but at other values: not its forward run
+        name = f"{r.name}_forward"
+        if name in names:
+            raise ParameterError(f"run name {name!r}: taken by the forward run of {r.name}")
+        out[CellRun(name, tuple(p.beta for p in periods), r.T_b_s)] = periods
+    return out
 
 
 def _send(rec, path: str, t: np.ndarray, values: np.ndarray) -> None:

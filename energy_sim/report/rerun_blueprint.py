@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, NamedTuple
 
-from energy_sim.report.rerun_series import ROBOT_SIGNALS, STATE_BITS, TIMELINE
+from energy_sim.report.rerun_series import ROBOT_SIGNALS, STATE_BITS, TIMELINE, TRACKING_SIGNAL
 
 if TYPE_CHECKING:
     import rerun.blueprint as rrb
@@ -13,6 +13,8 @@ if TYPE_CHECKING:
 POWER = tuple(s.rsplit("_", 1)[0] for s in ROBOT_SIGNALS if s.startswith("P_"))
 #: the points of each axis test recorded: the simulated optimum and the comparison point.
 POINTS = ("optimum", "compare")
+AXES = range(1, 7)
+_ERROR = TRACKING_SIGNAL.rsplit("_", 1)[0]  # the entity of A2_q_error_rad: A2/q_error
 
 
 class Recorded(NamedTuple):
@@ -20,22 +22,27 @@ class Recorded(NamedTuple):
 
     ``runs``: the run subtrees (cell runs; axis tests); ``robots``: the robots
     of each run (axis: the profile kinds). Empty for a single robot program.
+    ``forward``: the runs simulated forward, which carry tracking errors (a
+    robot program: its root).
     """
 
     kind: str  #: the scenario kind: robot_program, welding_cell or cartesian_axis
     root: str
     runs: tuple[str, ...] = ()
     robots: tuple[str, ...] = ()
+    forward: tuple[str, ...] = ()
 
 
 def blueprint(recorded: Recorded) -> rrb.Blueprint:
     """The layout the viewer opens on, for what a recorder logged.
 
     * robot program: the robot in 3D and the energy ledger | power, DC bus,
-      motor torques, brake/chopper/process states;
+      motor torques, brake/chopper/process states (forward: and the tracking
+      error);
     * welding cell: one tab per run — the cell in 3D and the energy summary |
-      stacked power plots per robot and the cell total — and a ``compare`` tab
-      with every run's cell total, the energy bars and the summary;
+      stacked power plots per robot and the cell total (forward runs: and the
+      tracking errors) — and a ``compare`` tab with every run's cell total, the
+      energy bars and the summary;
     * axis: one tab per test — the carriages in 3D and the summary | position,
       velocity, current and power of every profile kind.
 
@@ -55,9 +62,11 @@ def blueprint(recorded: Recorded) -> rrb.Blueprint:
         plots = [
             plot("power [W]", [f"{r}/{p}" for p in POWER]),
             plot("DC bus [V]", [f"{r}/U_dc"]),
-            plot("motor torque [N·m]", [f"{r}/A{i}/tau_m" for i in range(1, 7)]),
+            plot("motor torque [N·m]", [f"{r}/A{i}/tau_m" for i in AXES]),
             plot("states", [f"{r}/{b}" for b in ("gamma_br", "gamma_D", *STATE_BITS)]),
         ]
+        if r in recorded.forward:
+            plots.append(plot("tracking error [rad]", [f"{r}/A{i}/{_ERROR}" for i in AXES]))
         left = rrb.Vertical(
             rrb.Spatial3DView(name="robot", origin=f"{r}/world", line_grid=True),
             text(f"{r}/summary"),
@@ -76,6 +85,9 @@ def blueprint(recorded: Recorded) -> rrb.Blueprint:
                 for rb in recorded.robots
             ]
             power.append(plot(f"{run} cell P_ac [W]", [f"{b}/P_ac"]))
+            if run in recorded.forward:
+                errors = [f"{b}/{rb}/A{i}/{_ERROR}" for rb in recorded.robots for i in AXES]
+                power.append(plot(f"{run} tracking error [rad]", errors))
             left = rrb.Vertical(scene, text(f"{r}/summary"), row_shares=[3, 2])
             tabs.append(rrb.Horizontal(left, rrb.Vertical(*power), column_shares=[2, 3], name=run))
         bars = rrb.BarChartView(name="cell energy per run [kJ]", origin=f"{r}/summary/E_kJ")

@@ -49,6 +49,8 @@ ROBOT_SIGNALS = (
 AXIS_SIGNALS = ("tau_m_Nm", "omega_m_rad_s", "I_ph_A", "P_mel_W", "P_Cu_W", "P_Fe_W", "P_add_W")
 #: The process-state bits of Meike Fig. 6, from the motion.
 STATE_BITS = ("APPL_RUN", "IN_HOME", "STOPPED")
+#: A forward run's tracking error q − q_ref per axis (column ``A2_q_error_rad``).
+TRACKING_SIGNAL = "q_error_rad"
 
 #: Colours [RGB 0-255]: robot signals by name, axes A1.. by index (matplotlib tab10).
 _TAB10 = (

@@ -38,6 +38,24 @@ def robot_summary(run: RobotRun, root: str) -> str:
         "times; move home at override "
         f"{run.plan.home_override:g}.",
     ]
+    tr = run.tracking
+    if tr is not None:
+        axes = range(1, len(tr.max_error_rad) + 1)
+        lines += [
+            "",
+            f"Simulated forward ({tr.loop} loop, h = {tr.timestep_s * 1e3:g} ms, servo "
+            f"{tr.bandwidth_hz:g} Hz, zeta {tr.damping_ratio:g}): E_forward "
+            f"{tr.E_forward_J / 1e3:.3f} kJ, E_inverse {tr.E_inverse_J / 1e3:.3f} kJ.",
+            "",
+            "| axis | max error [mrad] | RMS error [mrad] | saturated [s] | dtau (11) [%] |",
+            "|---|---:|---:|---:|---:|",
+            *(
+                f"| A{i} | {tr.max_error_rad[i - 1] * 1e3:.4g} | "
+                f"{tr.rms_error_rad[i - 1] * 1e3:.4g} | {tr.saturation_s[i - 1]:.3f} | "
+                f"{tr.torque_deviation_pct[i - 1]:.3f} |"
+                for i in axes
+            ),
+        ]
     return "\n".join(lines)
 
 

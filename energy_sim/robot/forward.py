@@ -298,6 +298,7 @@ def run_program_forward(
         signal_timings=signals,
         dynamics="forward",
         tracking=tracking,
+        q_ref=ref.motion.q,
     )
 
 

@@ -59,6 +59,7 @@ class RobotRun:
     #: simulated robot under servo control (:mod:`energy_sim.robot.forward`)
     dynamics: Literal["inverse", "forward"] = "inverse"
     tracking: TrackingReport | None = None  #: the forward run's tracking report
+    q_ref: np.ndarray | None = None  #: (N, 6) the reference the forward run tracked [rad]
 
 
 #: Default bound on the samples of one robot's trace (~1 kB each with every
