@@ -10,7 +10,11 @@ AsyncVectorEnv workers) does not hang.
 
 from __future__ import annotations
 
+import copy
+import gc
 import multiprocessing
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -103,25 +107,33 @@ def test_reward_is_minus_the_forward_cycle_energy(fwd_env, two_robot_forward):
     assert info["saturation_s"].shape == (2, 6) and not terminated and not truncated
 
 
-def test_a_beta_below_beta_min_is_raised_or_rejected(fwd_env, two_robot_forward):
+def test_a_beta_below_beta_min_is_raised_to_it(fwd_env, two_robot_forward):
     env = fwd_env
     beta_min = np.asarray(env.cell.timing.beta_min)
     low = 0.5 * beta_min
     _, reward, _, _, info = env.step(env.action_for(low, [5.0, 5.0]))
-    np.testing.assert_allclose(info["beta"], beta_min, rtol=1e-12)
-    assert info["beta_raised"].tolist() == [True, True] and info["action_clipped"]
+    np.testing.assert_array_equal(info["beta"], beta_min)
+    assert info["beta_raised"].tolist() == [True, True] and not info["action_clipped"]
     assert not info["cycle_time_violation"] and np.isfinite(reward)
+    # every action of the Box is valid, also when invalid actions raise (Gymnasium's rule)
     strict = WeldingCellEnv(str(two_robot_forward), brake_delay=5.0, invalid_action="raise")
     strict.reset(seed=0)
-    with pytest.raises(ParameterError, match=r"beta\[R2\] = .*cannot be late; allowed: beta >="):
-        strict.step(strict.action_for(low))
+    _, _, _, _, info = strict.step(strict.action_for(low))
+    assert info["beta_raised"].tolist() == [True, True]
+    with pytest.raises(ParameterError, match="beta"):
+        strict.step(np.array([2.0, 0.0], dtype=np.float32))  # outside the Box
+    # beta_min itself, whose action may decode an ulp low, is on time and not flagged
+    _, _, _, _, info = strict.step(strict.action_for(beta_min))
+    assert info["beta_raised"].tolist() == [False, False] and not info["action_clipped"]
+    np.testing.assert_allclose(info["beta"], beta_min, rtol=1e-15)
 
 
 def test_check_env_and_determinism(two_robot_forward):
-    env = WeldingCellEnv(str(two_robot_forward), brake_delay="action")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env, skip_render_check=True)
+    for kwargs in ({"brake_delay": "action"}, {"invalid_action": "raise"}):
+        env = WeldingCellEnv(str(two_robot_forward), **kwargs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env, skip_render_check=True)
     a = np.array([0.3, -0.2, 0.5, -0.9], dtype=np.float32)
     results = []
     for _ in range(2):
@@ -207,10 +219,11 @@ def test_robot_program_forward_recording(repo_root, tmp_path):
 # --- mujoco.batch in a forked process -------------------------------------------------
 
 
-def _child(inv: InverseDynamics, q, send) -> None:
+def _child(inv: InverseDynamics, q, send, twin) -> None:
     other = InverseDynamics(inv.model, chunk=8)
-    other.gravity(q)  # used, then freed here: its inherited threads are not joined
-    del other
+    other.gravity(q)  # a batch made here works
+    del other, twin  # an inherited batch freed here (a shallow copy's): not joined
+    gc.collect()
     send.send((inv.gravity(q), inv.split(q, q, q).tau_I))
 
 
@@ -224,9 +237,15 @@ def test_inverse_dynamics_in_a_forked_process(repo_root):
     inv = InverseDynamics(model, chunk=64)
     q = np.random.default_rng(3).uniform(-1.0, 1.0, (200, model.nq))
     expected = (inv.gravity(q), inv.split(q, q, q).tau_I)  # the pool has run
+    original = InverseDynamics(model, chunk=16)
+    original.gravity(q)
+    twin = copy.copy(original)  # shares the batch; the original is gone before the fork
+    del original
+    gc.collect()
     ctx = multiprocessing.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_child, args=(inv, q, send))
+    child = ctx.Process(target=_child, args=(inv, q, send, twin))
+    del twin
     child.start()
     got = receive.recv() if receive.poll(60) else None
     child.join(30)
@@ -261,3 +280,26 @@ def test_forward_env_in_an_async_vector_env(fwd_env, two_robot_forward):
         assert list(infos["dynamics"]) == ["forward", "forward"]
     finally:
         venv.close()
+
+
+def test_a_forked_child_that_exits_normally_ends(repo_root):
+    """Interpreter shutdown in a plain os.fork child does not free (join) inherited batches."""
+    code = (
+        "import os, sys, numpy as np, mujoco\n"
+        "from energy_sim.dynamics.inverse import InverseDynamics\n"
+        "from energy_sim.paths import mjcf_path\n"
+        "m = mujoco.MjModel.from_xml_path(str(mjcf_path('kr210', 'kr210.xml')))\n"
+        "inv = InverseDynamics(m, chunk=32)\n"
+        "inv.gravity(np.zeros((40, m.nq)))\n"
+        "pid = os.fork()\n"
+        "if pid == 0:\n"
+        "    inv.gravity(np.zeros((40, m.nq)))\n"
+        "    sys.exit(0)\n"
+        "_, status = os.waitpid(pid, 0)\n"
+        "print('child status', os.waitstatus_to_exitcode(status))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=repo_root
+    )
+    assert done.returncode == 0, done.stderr
+    assert "child status 0" in done.stdout

@@ -21,6 +21,7 @@ checked to stay inside the joint ranges instead.
 from __future__ import annotations
 
 import copy
+import ctypes
 import os
 import weakref
 from typing import NamedTuple
@@ -72,14 +73,17 @@ class InverseDynamics:
         """The batch and its bound fields, owned by this process.
 
         ``mujoco.batch`` runs on threads; a forked process (the background
-        recording, :mod:`energy_sim.report.recording`) inherits their state but
-        not the threads, and a call there — even on a new batch — can wait
-        forever (seen with mujoco 4.1). A forked process therefore evaluates the
-        same rows serially (:class:`_SerialBatch`, bit-identical: tested).
+        recording, :mod:`energy_sim.report.recording`, forked vector-env
+        workers) inherits a batch but not its threads, and a call on it there,
+        or freeing it (its destructor joins the threads), waits forever (seen
+        with mujoco 4.1; a batch made in the child works). A forked process
+        therefore evaluates an inherited batch's rows serially
+        (:class:`_SerialBatch`, bit-identical: tested) and never frees it
+        (:func:`_keep_inherited_batches`).
         """
         self._pid = os.getpid()
         self._batch = mujoco.batch.Batch(self._m, 2 * self.chunk, nthread=self.nthread)
-        _LIVE.add(self)
+        _LIVE.add(self._batch)
         # Register every output field before the first call (outputs are copied
         # out after each call only once bound).
         self._qpos = self._batch.bind("qpos")
@@ -91,8 +95,7 @@ class InverseDynamics:
     def _owned(self) -> None:
         """In a forked process, the batch's calls are made serially in this thread."""
         if self._pid != os.getpid():
-            self._pid = os.getpid()
-            _INHERITED.append(self._batch)  # kept: see _keep_inherited_batches
+            self._pid = os.getpid()  # the inherited batch is kept: _keep_inherited_batches
             self._batch = _SerialBatch(self._m, 2 * self.chunk)
             for name in ("qpos", "qvel", "M", "qfrc_bias", "qfrc_passive"):
                 bound = self._batch.bind(name)
@@ -152,19 +155,21 @@ class InverseDynamics:
         tau_I[:] = Mqdd + self._bias[:k] - self._passive[:k] - tau_g
 
 
-#: Every InverseDynamics of this process, and the batches a forked process inherited.
-_LIVE: weakref.WeakSet[InverseDynamics] = weakref.WeakSet()
-_INHERITED: list = []
+#: Every mujoco.batch.Batch this process made (shared by shallow copies of its owner).
+_LIVE: weakref.WeakSet = weakref.WeakSet()
 
 
 def _keep_inherited_batches() -> None:
-    """In a forked child: keep every inherited batch referenced for good.
+    """In a forked child: never free an inherited batch.
 
     A batch's destructor joins its threads, which the child does not have, so
-    freeing one there (an InverseDynamics going out of scope) would wait forever.
-    The child ends without running it (``os._exit`` in multiprocessing).
+    freeing one there — its InverseDynamics going out of scope, or the
+    interpreter's shutdown after ``sys.exit`` — would wait forever. Each gets
+    one reference that is never released (the memory was the parent's anyway).
     """
-    _INHERITED.extend(inv._batch for inv in list(_LIVE))
+    for batch in list(_LIVE):
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(batch))
+    _LIVE.clear()  # the child's own batches are added anew
 
 
 os.register_at_fork(after_in_child=_keep_inherited_batches)

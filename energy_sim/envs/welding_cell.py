@@ -50,6 +50,8 @@ BRAKE_DELAY_RANGE_S = (T_MIN_S, 30.0)
 #: A cycle counts as late when a robot's period exceeds the nominal one by more than this [s]:
 #: an override equal to β_min (met to rounding by the action mapping) is on time.
 LATE_TOL_S = 1e-9
+#: With dynamics="forward", a β this close below β_min (relative) is β_min, not raised.
+BETA_MIN_RTOL = 1e-9
 #: Built cells kept per process (keyed by scenario file and content).
 _CACHE_SIZE = 4
 _SETUPS: OrderedDict[tuple[str, str], CellSetup] = OrderedDict()
@@ -128,8 +130,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     the action of physical values; ``info["beta"]``, ``info["T_b_s"]`` the
     values applied. With ``dynamics="forward"`` the cell is simulated on one
     common grid of the nominal cycle, so no robot can be late: a β below its
-    β_min is raised to β_min (``info["beta_raised"]``, and
-    ``info["action_clipped"]``), or rejected with ``invalid_action="raise"``.
+    β_min is raised to β_min and flagged in ``info["beta_raised"]`` (every
+    action of the Box stays valid, also with ``invalid_action="raise"``).
 
     ## Observation Space
 
@@ -348,7 +350,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         T_b = x[n:] if self.brake_action else self._T_b.copy()
         extra: dict[str, Any] = {}
         if self.dynamics == "forward":
-            beta, clipped, extra = self._forward_step(beta, T_b, clipped)
+            beta, extra = self._forward_step(beta, T_b)
         values = zip(beta.tolist(), T_b.tolist(), strict=True)
         runs = [self._energy(k, b, T) for k, (b, T) in enumerate(values)]
         if extra:  # the forward cycle's phases and ledgers in place of the inverse ones
@@ -435,21 +437,15 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             run = self._memo[key] = cell.robots[k].energy(beta, T_b, cell.timing)
         return run
 
-    def _forward_step(self, beta: np.ndarray, T_b: np.ndarray, clipped: bool):
-        """The cycle at (β, T_b) simulated forward (memoised): the applied β, the
-        clipping flag and the info entries (with the parts and ledgers to use)."""
+    def _forward_step(self, beta: np.ndarray, T_b: np.ndarray):
+        """The cycle at (β, T_b) simulated forward (memoised): the applied β and the
+        info entries (with the parts and ledgers to use)."""
         cell = self._cell
         beta_min = np.asarray(cell.timing.beta_min, dtype=float)
-        raised = beta < beta_min
-        if raised.any():
-            if self._actions.invalid == "raise":
-                k = int(np.argmax(raised))
-                raise ParameterError(
-                    f"beta[{self.robot_names[k]}] = {beta[k]!r}: with dynamics='forward' a robot "
-                    f"cannot be late; allowed: beta >= beta_min = {beta_min[k]!r}"
-                )
-            beta = np.where(raised, beta_min, beta)
-            clipped = True
+        # every β of the action space is valid: below β_min it is raised to β_min, and
+        # flagged unless it is β_min to rounding (action_for(β_min) may decode an ulp low)
+        raised = beta < beta_min * (1.0 - BETA_MIN_RTOL)
+        beta = np.maximum(beta, beta_min)
         key = (tuple(beta.tolist()), tuple(T_b.tolist()))
         out = self._forward_memo.get(key)
         if out is None:
@@ -481,7 +477,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             "_parts_J": parts.copy(),
             "_ledgers": list(ledgers),
         }
-        return beta, clipped, extra
+        return beta, extra
 
     def _set_cell(self, cell: Cell) -> None:
         tm = cell.timing
