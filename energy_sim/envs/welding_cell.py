@@ -348,18 +348,22 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         n = self.n_robots
         beta = x[:n]
         T_b = x[n:] if self.brake_action else self._T_b.copy()
-        extra: dict[str, Any] = {}
-        if self.dynamics == "forward":
-            beta, extra = self._forward_step(beta, T_b)
+        forward = self.dynamics == "forward"
+        if forward:
+            # every β of the action space is valid: below β_min it is raised to β_min, and
+            # flagged unless it is β_min to rounding (action_for(β_min) may decode an ulp low)
+            beta_min = np.asarray(cell.timing.beta_min, dtype=float)
+            raised = beta < beta_min * (1.0 - BETA_MIN_RTOL)
+            beta = np.maximum(beta, beta_min)
         values = zip(beta.tolist(), T_b.tolist(), strict=True)
         runs = [self._energy(k, b, T) for k, (b, T) in enumerate(values)]
-        if extra:  # the forward cycle's phases and ledgers in place of the inverse ones
-            flat = extra.pop("_parts_J")
-            ledgers = extra.pop("_ledgers")
+        if forward:  # the forward cycle's phases and ledgers in place of the inverse ones
+            flat, ledgers, extra = self._forward_cycle(beta, T_b, runs)
+            extra["beta_raised"] = raised
         else:
             # (n, 4) J: the phases of every robot
             flat = np.array([p for r in runs for p in r.parts]).reshape(n, len(ROBOT_PARTS))
-            ledgers = [r.ledger for r in runs]
+            ledgers, extra = [r.ledger for r in runs], {}
         parts = exact_parts(flat / -1000.0)
         parts_T = parts.T.copy()
         periods = [r.period_s for r in runs]
@@ -437,15 +441,11 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             run = self._memo[key] = cell.robots[k].energy(beta, T_b, cell.timing)
         return run
 
-    def _forward_step(self, beta: np.ndarray, T_b: np.ndarray):
-        """The cycle at (β, T_b) simulated forward (memoised): the applied β and the
-        info entries (with the parts and ledgers to use)."""
+    def _forward_cycle(self, beta: np.ndarray, T_b: np.ndarray, inverse: list):
+        """The cycle at (β, T_b) (β ≥ β_min) simulated forward, memoised: the (n, 4)
+        phase energies [J], the ledgers and the forward info entries. ``inverse``: the
+        same periods in the inverse mode (their phase instants split the trace)."""
         cell = self._cell
-        beta_min = np.asarray(cell.timing.beta_min, dtype=float)
-        # every β of the action space is valid: below β_min it is raised to β_min, and
-        # flagged unless it is β_min to rounding (action_for(β_min) may decode an ulp low)
-        raised = beta < beta_min * (1.0 - BETA_MIN_RTOL)
-        beta = np.maximum(beta, beta_min)
         key = (tuple(beta.tolist()), tuple(T_b.tolist()))
         out = self._forward_memo.get(key)
         if out is None:
@@ -459,7 +459,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             runs = self._forward.run(beta.tolist(), T_b.tolist())
             # what a step reports, not the traces (~36 MB per robot and cycle)
             out = self._forward_memo[key] = (
-                _forward_parts(cell, runs),
+                _forward_parts(cell, runs, inverse),
                 [r.ledger for r in runs],
                 np.array([r.E_inverse_J for r in runs]) / 1000.0,
                 np.array([r.tracking.max_error_rad for r in runs]),
@@ -469,15 +469,12 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         parts, ledgers, E_inverse, max_error, rms_error, saturation = out
         extra = {
             "dynamics": "forward",
-            "beta_raised": raised,
             "E_inverse_kJ": E_inverse.copy(),
             "max_error_rad": max_error.copy(),
             "rms_error_rad": rms_error.copy(),
             "saturation_s": saturation.copy(),
-            "_parts_J": parts.copy(),
-            "_ledgers": list(ledgers),
         }
-        return beta, extra
+        return parts.copy(), list(ledgers), extra
 
     def _set_cell(self, cell: Cell) -> None:
         tm = cell.timing
@@ -541,19 +538,17 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         return (high * (1.0 + 1e-6) + 1e-6).astype(np.float32)
 
 
-def _forward_parts(cell: Cell, runs) -> np.ndarray:
+def _forward_parts(cell: Cell, runs, inverse) -> np.ndarray:
     """(n, 4) grid energy [J] of forward periods by the phases of :data:`ROBOT_PARTS`.
 
     Each physics step counts to the phase its start lies in: the program up to
     t_o, the move home up to the arrival t_o + t_h/β, the wait with the brakes
-    open up to their closing, then with them closed (the inverse period's
-    instants, :class:`~energy_sim.cell.period.PeriodEnergy`).
+    open up to their closing, then with them closed (the instants of the same
+    periods in the inverse mode, ``inverse``: :class:`~energy_sim.cell.period.PeriodEnergy`).
     """
     out = np.zeros((len(runs), len(ROBOT_PARTS)))
-    for k, run in enumerate(runs):
-        robot = cell.robots[k]
-        inverse = robot.energy(run.beta, run.T_b_s, cell.timing)
-        edges = [robot.timing.t_o_s, inverse.t_prog_end_s, inverse.t_close_s]
+    for k, (run, period) in enumerate(zip(runs, inverse, strict=True)):
+        edges = [cell.robots[k].timing.t_o_s, period.t_prog_end_s, period.t_close_s]
         phase = np.searchsorted(edges, run.trace.t, side="right")  # 0..3
         energy = np.asarray(run.trace.P_ac) * run.trace.dt
         out[k] = np.bincount(phase, weights=energy, minlength=len(ROBOT_PARTS))

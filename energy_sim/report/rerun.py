@@ -194,7 +194,8 @@ def record_cell(
     scenery = mujoco.MjModel.from_xml_path(str(mjcf_path("cell", "cell.xml")))
     log_geometry(rec, f"{root}/scene", scenery, drawable_bodies(scenery))
     energies, shapes = {}, {}
-    for r in [*plan, *forward]:
+    runs_all = [*plan, *forward]
+    for r in runs_all:
         base = f"{root}/{r.name}"
         betas = r.beta if isinstance(r.beta, tuple) else (r.beta,) * len(names)
         totals, energies[r.name] = [], []
@@ -222,7 +223,6 @@ def record_cell(
         s = Series("P_ac_W", "P_ac", f"{r.name} cell P_ac [W]", "W", TOTAL_COLOUR, True)
         log_style(rec, f"{base}/P_ac", s)
         _send(rec, f"{base}/P_ac", t, total)
-    runs_all = [*plan, *forward]
     log_cell_summary(rec, root, runs_all, names, energies, study)
     recorded = Recorded(
         "welding_cell",
