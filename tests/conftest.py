@@ -55,6 +55,30 @@ def assert_close(actual, expected, rtol: float, atol: float = 0.0, what: str = "
         )
 
 
+def cli_keeping_results(args: list[str]) -> tuple[int, list[tuple]]:
+    """Run the command line in-process (``--quiet``) and keep what it computed: the
+    ``(setup, result)`` of every ``<Kind>Setup.run`` it called. Tests that compare the
+    CLI's files with the simulation compare them with the very run that wrote them
+    (no second run: the run's determinism has tests of its own)."""
+    from energy_sim.axis.study import AxisSetup
+    from energy_sim.cell.study import CellSetup
+    from energy_sim.cli import main
+    from energy_sim.robot.setup import RobotSetup
+
+    kept: list[tuple] = []
+    with pytest.MonkeyPatch.context() as mp:
+        for cls in (AxisSetup, CellSetup, RobotSetup):
+
+            def run(self, *args, _real=cls.run, **kwargs):
+                result = _real(self, *args, **kwargs)
+                kept.append((self, result))
+                return result
+
+            mp.setattr(cls, "run", run)
+        rc = main([*args, "--quiet"])
+    return rc, kept
+
+
 class Hang(Exception):
     """A block ran past its :func:`no_hang` limit. Not an ``OSError`` (as ``TimeoutError``
     is): the package turns ``OSError`` into clean one-line refusals, which would hide it."""

@@ -9,9 +9,10 @@
   does not.
 
 Each scenario runs once, in its own test, so that pytest-xdist spreads them over the
-workers (the calibration, ~55 s, is the longest); the sweep is a cut-down one
-(tests/data/sweep_spot_welding.yaml, six variants): the bundled sweep takes ~18 min and
-writes the same summary.json structure.
+workers. Two kinds run cut-down scenarios that write the same structure as the bundled
+ones: the sweep (tests/data/sweep_spot_welding.yaml, six variants; the bundled sweep takes
+~12 min) and the calibration (tests/data/calibrate_cell_short.yaml, three values of R2,
+~13 s; the bundled one takes ~40 s).
 """
 
 from __future__ import annotations
@@ -33,8 +34,8 @@ SCHEMA_FILE = REPO / "docs" / "results_schema.json"
 #: (scenario file, the file it writes, a key path to delete, a key path to rename);
 #: "*" in a path: the first key of that dict. Every bundled kind is here.
 RUNS: dict[str, tuple[Path, str, tuple, tuple]] = {
-    "calibrate_welding_cell": (  # the longest run first (~55 s)
-        REPO / "scenarios" / "calibrate_welding_cell.yaml",
+    "calibration": (  # the longest run first (~13 s)
+        REPO / "tests" / "data" / "calibrate_cell_short.yaml",
         "results.json",
         ("parameters", "*", "std"),
         ("s2",),

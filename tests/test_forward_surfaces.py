@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 import rerun as rr
 import yaml
+from conftest import cli_keeping_results
 from gymnasium.utils.env_checker import check_env
 from test_cell_forward import shortened
 from test_report_rerun import Recording
@@ -152,17 +153,6 @@ def test_check_env_and_determinism(two_robot_forward):
 # --- rerun recordings of forward runs ---------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def cell_forward_cli(bundled, tmp_path_factory):
-    base = tmp_path_factory.mktemp("fwd_rec")
-    scenario = _write(base / "short_fwd.yaml", shortened(bundled), dynamics="forward")
-    rrd = base / "cell.rrd"
-    args = [str(scenario), "--out", str(base / "out"), "--rerun", str(rrd), "--rerun-full"]
-    assert main([*args, "--quiet"]) == 0  # every row: the checks below are bit for bit
-    setup = build(load_scenario(scenario))
-    return Recording(rrd), setup, setup.run()
-
-
 def test_a_forward_cell_whose_o1_saturates_is_refused(
     two_robot_forward, tmp_path, capsys, monkeypatch
 ):
@@ -195,13 +185,28 @@ def test_a_forward_cell_whose_o1_saturates_is_refused(
     monkeypatch.setattr(feasibility, "forward_excess", real)
 
 
-def test_cell_forward_results_mark_each_run_feasible(cell_forward_cli):
+def test_cell_forward_cli_results_and_recording(bundled, tmp_path):
+    """One forward run of the command line (~20 s; one test, so that it runs once on one
+    worker), checked three ways: results.json's feasible flags, the recording's series
+    bit for bit against the run that wrote them, the recording's blueprint and summary."""
+    scenario = _write(tmp_path / "short_fwd.yaml", shortened(bundled), dynamics="forward")
+    rrd = tmp_path / "cell.rrd"
+    args = [str(scenario), "--out", str(tmp_path / "out"), "--rerun", str(rrd), "--rerun-full"]
+    rc, ((setup, study),) = cli_keeping_results(args)
+    assert rc == 0
+    recording = Recording(rrd)
+    _check_forward_feasible_flags(tmp_path / "out" / "results.json")
+    for strategy, k in (("O1", 0), ("O6", 1), ("O6", 3)):
+        _check_recording_holds_the_forward_run(recording, setup, study, strategy, k)
+    _check_blueprint_and_summary(recording, study)
+
+
+def _check_forward_feasible_flags(results_json) -> None:
     """results.json's forward block says per strategy and robot whether the run kept the
     limits (the inverse mode's, and the servo at the peak torque at most 0.02 s)."""
     import json
 
-    recording = cell_forward_cli[0]
-    res = json.loads((recording.path.parent / "out" / "results.json").read_text())
+    res = json.loads(results_json.read_text())
     for name, block in res["forward"].items():
         for robot, r in block["robots"].items():
             sat = max(r["tracking"]["saturation_s"].values())
@@ -209,9 +214,7 @@ def test_cell_forward_results_mark_each_run_feasible(cell_forward_cli):
             assert r["feasible"] is (inverse and sat <= 0.02), (name, robot, sat)
 
 
-@pytest.mark.parametrize(("strategy", "k"), [("O1", 0), ("O6", 1), ("O6", 3)])
-def test_cell_recording_holds_the_forward_runs(cell_forward_cli, strategy, k):
-    recording, setup, study = cell_forward_cli
+def _check_recording_holds_the_forward_run(recording, setup, study, strategy, k) -> None:
     run = study.forward[strategy][k]
     name = setup.cell.robots[k].name
     base = f"cell/{strategy}_forward/{name}"
@@ -232,8 +235,7 @@ def test_cell_recording_holds_the_forward_runs(cell_forward_cli, strategy, k):
     assert len(inverse) != len(P_ac) or not np.array_equal(inverse, P_ac)
 
 
-def test_cell_recording_blueprint_and_summary_show_the_forward_runs(cell_forward_cli):
-    recording, _, study = cell_forward_cli
+def _check_blueprint_and_summary(recording, study) -> None:
     runs = ["O1", "O1_forward", "O6", "O6_forward", "O7", "O7_forward"]
     assert sorted(recording.tabs()) == [*runs, "compare"]
     views = recording.views()

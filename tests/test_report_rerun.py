@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
-from conftest import assert_close
+from conftest import assert_close, cli_keeping_results
 
 rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
@@ -137,9 +137,9 @@ def axis_cli(repo_root, tmp_path_factory):
     rrd = base / "axis.rrd"
     scenario = repo_root / "scenarios" / "cartesian_axis.yaml"
     args = [str(scenario), "--out", str(base / "out"), "--rerun", str(rrd), "--rerun-full"]
-    assert _run_cli(args) == 0
-    setup = build(load_scenario(scenario))
-    return Recording(rrd), setup, setup.run()
+    rc, ((setup, study),) = cli_keeping_results(args)
+    assert rc == 0
+    return Recording(rrd), setup, study
 
 
 def test_axis_profiles_equal_the_simulation(axis_cli):
@@ -222,10 +222,9 @@ def cell_cli(repo_root, tmp_path_factory):
     rrd = base / "cell.rrd"
     scenario = repo_root / "scenarios" / "welding_cell.yaml"
     args = [str(scenario), "--out", str(base / "out"), "--rerun", str(rrd), "--rerun-full"]
-    assert _run_cli(args) == 0
-    loaded = load_scenario(scenario)
-    setup = build(loaded)
-    return Recording(rrd), setup, setup.run(), loaded
+    rc, ((setup, study),) = cli_keeping_results(args)
+    assert rc == 0
+    return Recording(rrd), setup, study, load_scenario(scenario)
 
 
 def _periods(setup, study, strategy: str) -> list:
