@@ -95,6 +95,23 @@ def cell_setup(scenario: str | os.PathLike | Scenario | CellSetup | Cell | None)
     return setup_of(scenario, "welding_cell", DEFAULT_SCENARIO, build_cell, accepted)
 
 
+def _modes(dynamics, action, setup: CellSetup) -> tuple[str, str]:
+    """The env's dynamics (default: the scenario's) and action mode, checked together."""
+    if dynamics is None:
+        dynamics = "inverse" if setup.forward is None else "forward"
+    if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
+        raise ParameterError(f"dynamics = {dynamics!r}: must be 'inverse' or 'forward'")
+    if not isinstance(action, str) or action not in ACTIONS:
+        raise ParameterError(f"action = {action!r}: must be 'beta_home' or 'per_move'")
+    if action == "per_move" and dynamics == "forward":
+        raise ParameterError(
+            "action = 'per_move': runs in the inverse mode only (a forward cycle needs "
+            "every robot on time, which a per-move action cannot be held to); use "
+            "dynamics='inverse'"
+        )
+    return dynamics, action
+
+
 class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     """Choose each robot's override ratio β (and brake delay T_b) for the next production cycle.
 
@@ -264,49 +281,16 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode = {render_mode!r}: WeldingCell-v0 renders nothing; use None"
             )
         self.render_mode = None
-        beta_lo, beta_hi = check_interval("beta_range", beta_range, 0.0, 1.0)
-        if beta_lo <= 0.0:
-            raise ParameterError(f"beta_range = {list(beta_range)!r}: the low end must be > 0")
-        T_lo, T_hi = check_interval("brake_delay_range_s", brake_delay_range_s, 0.0, 3600.0, "s")
-        self.beta_range, self.brake_delay_range_s = (beta_lo, beta_hi), (T_lo, T_hi)
-        self.brake_action = brake_delay == "action"
-        if not self.brake_action:
-            if isinstance(brake_delay, str):
-                raise ParameterError(
-                    f"brake_delay = {brake_delay!r}: must be a delay in s or 'action'"
-                )
-            if brake_delay != math.inf:  # inf: the brakes never close
-                brake_delay = check_number("brake_delay", brake_delay, 0.0, "s")
-        self.brake_delay = brake_delay
-        if not isinstance(terminate_on_violation, bool):
-            raise ParameterError(
-                f"terminate_on_violation = {terminate_on_violation!r}: must be True or False"
-            )
-        self.terminate_on_violation = terminate_on_violation
-        if not isinstance(allow_late, bool):
-            raise ParameterError(f"allow_late = {allow_late!r}: must be True or False")
-        self.allow_late = allow_late
+        self._check_options(
+            brake_delay, beta_range, brake_delay_range_s, terminate_on_violation, allow_late
+        )
         if late_penalty_kJ_per_s is not None:
             late_penalty_kJ_per_s = check_number(
                 "late_penalty_kJ_per_s", late_penalty_kJ_per_s, 0.0, "kJ/s"
             )
         self.variability = ProductionVariability.from_value(variability)
-
         setup = cell_setup(scenario)
-        if dynamics is None:
-            dynamics = "inverse" if setup.forward is None else "forward"
-        if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
-            raise ParameterError(f"dynamics = {dynamics!r}: must be 'inverse' or 'forward'")
-        self.dynamics = dynamics
-        if not isinstance(action, str) or action not in ACTIONS:
-            raise ParameterError(f"action = {action!r}: must be 'beta_home' or 'per_move'")
-        if action == "per_move" and dynamics == "forward":
-            raise ParameterError(
-                "action = 'per_move': runs in the inverse mode only (a forward cycle needs "
-                "every robot on time, which a per-move action cannot be held to); use "
-                "dynamics='inverse'"
-            )
-        self.action = action
+        self.dynamics, self.action = _modes(dynamics, action, setup)
         self._setup = setup
         self._forward: ForwardCycles | None = None  # the current cell's, built on first use
         self.base_cell = setup.cell
@@ -314,38 +298,14 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         n = len(robots)
         self.n_robots = n
         self.robot_names = tuple(r.name for r in robots)
-        self.layouts = move_layouts(self.base_cell) if action == "per_move" else None
-        if self.layouts is None:
-            names = [f"beta[{r}]" for r in self.robot_names]
-            T_names = [f"T_b_s[{r}]" for r in self.robot_names]
-        else:
-            names = [
-                f"beta[{r}/{m}]"
-                for r, L in zip(self.robot_names, self.layouts, strict=True)
-                for m in L.move_names
-            ]
-            T_names = [
-                f"T_b_s[{r}/{w}]"
-                for r, L in zip(self.robot_names, self.layouts, strict=True)
-                for w in L.wait_names
-            ]
-        self._n_beta = len(names)
-        lo, hi = [beta_lo] * len(names), [beta_hi] * len(names)
-        if self.brake_action:
-            names += T_names
-            lo, hi = lo + [T_lo] * len(T_names), hi + [T_hi] * len(T_names)
-        if self.layouts is not None and not allow_late:
-            # on time: each free move's element is its share u in [0, 1] of the robot's
-            # slack (the shares of a robot summing to more than 1 are scaled down)
-            lo[: self._n_beta] = [0.0] * self._n_beta
-            hi[: self._n_beta] = [1.0] * self._n_beta
-        self._actions = ActionMap(lo, hi, names, invalid_action)
+        self.layouts = move_layouts(self.base_cell) if self.action == "per_move" else None
+        self._actions = self._action_map(invalid_action)
         self.action_space = self._actions.space
-        self._T_b = None if self.brake_action else np.full(n, float(brake_delay))
+        self._T_b = None if self.brake_action else np.full(n, float(self.brake_delay))
         if late_penalty_kJ_per_s is None:  # allow_late: a late second costs the cell's mean power
             late_penalty_kJ_per_s = self.mean_power_kW() if allow_late else 0.0
         self.late_penalty_kJ_per_s = float(late_penalty_kJ_per_s)
-        self._obs_high = self._observation_high(beta_lo, T_hi)
+        self._obs_high = self._observation_high(self.beta_range[0], self.brake_delay_range_s[1])
         self.observation_space = spaces.Box(
             np.zeros((n, len(OBS_COLUMNS)), dtype=np.float32), self._obs_high, dtype=np.float32
         )
@@ -361,6 +321,55 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         self._timing_obs = np.zeros((n, len(OBS_COLUMNS) - 1))
         self._obs = np.zeros((n, len(OBS_COLUMNS)))
         self._last_kJ = np.zeros(n)
+
+    def _check_options(
+        self, brake_delay, beta_range, brake_delay_range_s, terminate_on_violation, allow_late
+    ) -> None:
+        """The constructor's numeric and flag options, checked and kept."""
+        beta_lo, beta_hi = check_interval("beta_range", beta_range, 0.0, 1.0)
+        if beta_lo <= 0.0:
+            raise ParameterError(f"beta_range = {list(beta_range)!r}: the low end must be > 0")
+        T_lo, T_hi = check_interval("brake_delay_range_s", brake_delay_range_s, 0.0, 3600.0, "s")
+        self.beta_range, self.brake_delay_range_s = (beta_lo, beta_hi), (T_lo, T_hi)
+        self.brake_action = brake_delay == "action"
+        if not self.brake_action:
+            if isinstance(brake_delay, str):
+                raise ParameterError(
+                    f"brake_delay = {brake_delay!r}: must be a delay in s or 'action'"
+                )
+            if brake_delay != math.inf:  # inf: the brakes never close
+                brake_delay = check_number("brake_delay", brake_delay, 0.0, "s")
+        self.brake_delay = brake_delay
+        for name, value in (
+            ("terminate_on_violation", terminate_on_violation),
+            ("allow_late", allow_late),
+        ):
+            if not isinstance(value, bool):
+                raise ParameterError(f"{name} = {value!r}: must be True or False")
+        self.terminate_on_violation, self.allow_late = terminate_on_violation, allow_late
+
+    def _action_map(self, invalid_action: str) -> ActionMap:
+        """The action vector: per robot its move home's β (or per free move its share of the
+        robot's slack, on time), then the brake delays if they are actions."""
+        (beta_lo, beta_hi), (T_lo, T_hi) = self.beta_range, self.brake_delay_range_s
+        if self.layouts is None:
+            names = [f"beta[{r}]" for r in self.robot_names]
+            T_names = [f"T_b_s[{r}]" for r in self.robot_names]
+        else:
+            pairs = list(zip(self.robot_names, self.layouts, strict=True))
+            names = [f"beta[{r}/{m}]" for r, L in pairs for m in L.move_names]
+            T_names = [f"T_b_s[{r}/{w}]" for r, L in pairs for w in L.wait_names]
+        self._n_beta = len(names)
+        lo, hi = [beta_lo] * len(names), [beta_hi] * len(names)
+        if self.brake_action:
+            names += T_names
+            lo, hi = lo + [T_lo] * len(T_names), hi + [T_hi] * len(T_names)
+        if self.layouts is not None and not self.allow_late:
+            # on time: each free move's element is its share u in [0, 1] of the robot's
+            # slack (the shares of a robot summing to more than 1 are scaled down)
+            lo[: self._n_beta] = [0.0] * self._n_beta
+            hi[: self._n_beta] = [1.0] * self._n_beta
+        return ActionMap(lo, hi, names, invalid_action)
 
     # --- public helpers ---------------------------------------------------------------
 
