@@ -11,10 +11,13 @@ the cached function changes, but not when a function or constant it uses from
 *another* file does (numba's documented caching limitation): after an edit of
 ``drive/step.py``, the period kernel of ``period/kernel.py`` that inlines its
 per-sample step would load its stale machine code and give the old numbers.
-So the package's compiled functions carry one source stamp for all the files
-compiled code can reach — the layers from ``period`` down (the import-linter
-contract keeps compiled code from importing anything higher): an edit of any of
-them recompiles every kernel, an edit elsewhere (cells, reports, the CLI) none.
+So the source stamp of each of the package's compiled functions is numba's own
+(its file) together with one hash of all the files compiled code can reach — the
+layers from ``period`` down (the import-linter contract keeps compiled code from
+importing anything higher; a test keeps compiled code inside them): an edit of
+any of them recompiles every kernel, an edit elsewhere (cells, reports, the CLI)
+none. ``NUMBA_CACHE_LOCATOR_CLASSES`` replaces numba's locators, and this with
+them (:data:`PACKAGE_STAMP` is then False).
 """
 
 from __future__ import annotations
@@ -40,18 +43,40 @@ COMPILED_LAYERS = (
 )
 
 
-def sources_stamp(root: Path = _ROOT) -> str:
-    """A hash of the contents of every ``.py`` file of :data:`COMPILED_LAYERS` below
-    ``root``: the source stamp of each compiled function of the package."""
-    digest = hashlib.sha256()
+def _layer_files(root: Path) -> list[Path]:
+    """The ``.py`` files of :data:`COMPILED_LAYERS` below ``root``, in a fixed order; a
+    missing layer is an error (a renamed one would silently drop out of the stamp)."""
+    files = []
     for name in COMPILED_LAYERS:
         path = root / name
-        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
-        for f in files:
-            if f.is_file():
-                digest.update(f.relative_to(root).as_posix().encode() + b"\0")
-                digest.update(f.read_bytes() + b"\0")
+        if not path.exists():
+            raise FileNotFoundError(f"compiled layer {name!r} not found below {root}")
+        files += sorted(path.rglob("*.py")) if path.is_dir() else [path]
+    return files
+
+
+def sources_stamp(root: Path = _ROOT) -> str:
+    """A hash of the contents of every ``.py`` file of :data:`COMPILED_LAYERS` below
+    ``root``: the part of each compiled function's source stamp that its imports share."""
+    digest = hashlib.sha256()
+    for f in _layer_files(root):
+        digest.update(f.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(f.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+_STAMP: dict[tuple, str] = {}  # sources_stamp() by the files' (path, mtime, size)
+
+
+def _current_stamp() -> str:
+    """:func:`sources_stamp` of the package, hashed again only when a file's modification
+    time or size changed (an edit in a running interpreter, then a reload, is seen)."""
+    files = _layer_files(_ROOT)
+    key = tuple((str(f), st.st_mtime_ns, st.st_size) for f in files for st in (f.stat(),))
+    if key not in _STAMP:
+        _STAMP.clear()
+        _STAMP[key] = sources_stamp()
+    return _STAMP[key]
 
 
 def _import_numba():
@@ -67,13 +92,11 @@ def _import_numba():
     return numba
 
 
-_STAMP: list[str] = []  # sources_stamp() of this process, computed on first use
-
-
 def _install_package_stamp(numba) -> bool:
     """Put locators first in numba's list whose source stamp, for files of this package,
-    is :func:`sources_stamp` (else they are numba's own). False where numba's caching
-    internals differ from those this was written against (numba then works as it is)."""
+    adds :func:`sources_stamp` to numba's own (other files: numba's locators alone).
+    False where numba's caching internals differ from those this was written against,
+    or where NUMBA_CACHE_LOCATOR_CLASSES overrides them (numba then works as it is)."""
     try:
         from numba.core import caching
     except ImportError:  # pragma: no cover - numba without its caching module
@@ -86,6 +109,8 @@ def _install_package_stamp(numba) -> bool:
     ]
     if impl is None or not isinstance(getattr(impl, "_locator_classes", None), list):
         return False
+    if getattr(numba.config, "CACHE_LOCATOR_CLASSES", None):
+        return False  # NUMBA_CACHE_LOCATOR_CLASSES set: numba uses those locators alone
     if any(b is None or not hasattr(b, "get_source_stamp") for b in bases):
         return False
     if any(getattr(c, "_energy_sim_stamp", False) for c in impl._locator_classes):
@@ -96,9 +121,8 @@ def _install_package_stamp(numba) -> bool:
             _energy_sim_stamp = True
 
             def get_source_stamp(self):
-                if not _STAMP:
-                    _STAMP.append(sources_stamp())
-                return _STAMP[0]
+                # the function's own file (numba's stamp) and what its imports share
+                return (super().get_source_stamp(), _current_stamp())
 
             @classmethod
             def from_function(cls, py_func, py_file):

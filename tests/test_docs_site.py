@@ -34,7 +34,7 @@ SCHEMA_FILE = REPO / "docs" / "results_schema.json"
 #: (scenario file, the file it writes, a key path to delete, a key path to rename);
 #: "*" in a path: the first key of that dict. Every bundled kind is here.
 RUNS: dict[str, tuple[Path, str, tuple, tuple]] = {
-    "calibration": (  # the longest run first (~13 s)
+    "calibration": (  # a cut-down calibration (~13 s; the bundled one ~40 s)
         REPO / "tests" / "data" / "calibrate_cell_short.yaml",
         "results.json",
         ("parameters", "*", "std"),
@@ -154,6 +154,11 @@ def test_bundled_results_validate_and_broken_ones_do_not(name, validator, tmp_pa
     assert main([str(scenario), "--out", str(out), "--quiet"]) == 0
     doc = json.loads((out / filename).read_text(encoding="utf-8"))
     assert _errors(validator, doc) == "", f"{name}: {filename} does not validate"
+    golden = REPO / "tests" / "golden" / f"{name}.json"
+    if golden.is_file():  # the command line's numbers = the Python API's (test_golden)
+        compare = load_script(REPO, "compare_results")
+        stored = json.loads(golden.read_text(encoding="utf-8"))
+        assert not compare.differences(stored, doc, 1e-12), name
 
     broken = copy.deepcopy(doc)  # a key removed
     parent, key = _parent(broken, removed)

@@ -192,8 +192,9 @@ def test_cell_forward_cli_results_and_recording(bundled, tmp_path):
     scenario = _write(tmp_path / "short_fwd.yaml", shortened(bundled), dynamics="forward")
     rrd = tmp_path / "cell.rrd"
     args = [str(scenario), "--out", str(tmp_path / "out"), "--rerun", str(rrd), "--rerun-full"]
-    rc, ((setup, study),) = cli_keeping_results(args)
+    rc, kept = cli_keeping_results(args)
     assert rc == 0
+    ((setup, study),) = kept
     recording = Recording(rrd)
     _check_forward_feasible_flags(tmp_path / "out" / "results.json")
     for strategy, k in (("O1", 0), ("O6", 1), ("O6", 3)):

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from energy_sim import jit
 
 PACKAGE = Path(jit.__file__).resolve().parent
@@ -22,7 +24,7 @@ PROBE = (
     "np.array([1.0]))\n"
     "import energy_sim\n"
     "print(energy_sim.__file__)\n"
-    "print(repr(float(tau[0, 0])))\n"
+    "print(repr(float(tau[0, 0])), sum(motor_loads_at.stats.cache_hits.values()))\n"
 )
 
 
@@ -31,15 +33,16 @@ def _copy(tmp_path: Path) -> Path:
     return tmp_path / "energy_sim"
 
 
-def _probe(root: Path) -> float:
-    """τ_m of the probe, run by a fresh interpreter on the package copy below ``root``."""
+def _probe(root: Path) -> tuple[float, int]:
+    """τ_m of the probe, run by a fresh interpreter on the package copy below ``root``, and
+    whether its machine code came from the cache (1) or was compiled (0)."""
     env = dict(os.environ, PYTHONPATH=str(root))
     out = subprocess.run(
         [sys.executable, "-c", PROBE], cwd=root, env=env, capture_output=True, text=True, check=True
     )
-    where, tau = out.stdout.split()
+    where, tau, hits = out.stdout.split()
     assert Path(where).resolve().is_relative_to(root.resolve()), where  # the copy, not main
-    return float(tau)
+    return float(tau), int(hits)
 
 
 def test_the_package_stamp_is_installed_for_the_package_only():
@@ -50,7 +53,8 @@ def test_the_package_stamp_is_installed_for_the_package_only():
     assert jit.PACKAGE_STAMP  # on the numba versions the package is tested with
     locator = motor_loads_at._cache._impl.locator
     assert type(locator).__name__.startswith("Package")
-    assert locator.get_source_stamp() == jit.sources_stamp()
+    own, shared = locator.get_source_stamp()
+    assert shared == jit.sources_stamp() and own  # numba's stamp of loads.py and the layers
     # a file outside the package keeps numba's own stamp
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
     ours = [c for c in impl._locator_classes if getattr(c, "_energy_sim_stamp", False)]
@@ -73,11 +77,39 @@ def test_an_edit_of_a_called_function_in_another_file_recompiles(tmp_path):
     """Run, edit friction_at (friction.py), run again: the cached motor_loads_at (loads.py)
     gives the new friction, not its stale machine code."""
     root = _copy(tmp_path)
-    tau = _probe(tmp_path)
-    assert tau == 3.0 + 0.5  # K_c·sgn(v) + K_v·v at v = 1 rad/s, G = 1
-    assert _probe(tmp_path) == tau  # from the cache
+    assert _probe(tmp_path) == (3.0 + 0.5, 0)  # K_c·sgn(v) + K_v·v at v = 1 rad/s, G = 1
+    assert _probe(tmp_path) == (3.5, 1)  # from the cache
     friction = root / "dynamics" / "friction.py"
     text = friction.read_text()
     assert "    return K_c * sgn + K_v * v\n" in text
     friction.write_text(text.replace("return K_c * sgn + K_v * v", "return 2.0 * (K_c * sgn)"))
-    assert _probe(tmp_path) == 6.0
+    assert _probe(tmp_path) == (6.0, 0)  # compiled again: the stale code is not used
+
+
+def test_the_compiled_layers_are_the_import_layers_from_period_down_and_hold_all_compiled_code(
+    repo_root,
+):
+    """COMPILED_LAYERS = pyproject's import-linter layers from energy_sim.period down, and
+    no module above them compiles anything (its imports could reach outside the stamp)."""
+    import re
+
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
+
+    config = tomllib.loads((repo_root / "pyproject.toml").read_text())
+    (layers,) = [
+        c["layers"] for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"
+    ]
+    below = layers[layers.index("energy_sim.period") :]
+    names = {
+        n.strip().removeprefix("energy_sim.") for layer in below for n in re.split("[|:]", layer)
+    }
+    stamped = {n.removesuffix(".py") for n in jit.COMPILED_LAYERS}
+    assert stamped == names
+    compiled = re.compile(r"\b(njit|structref|vectorize|guvectorize|cfunc|overload)\b")
+    outside = [
+        str(p.relative_to(PACKAGE))
+        for p in PACKAGE.rglob("*.py")
+        if p.relative_to(PACKAGE).parts[0].removesuffix(".py") not in stamped
+        and compiled.search(p.read_text(encoding="utf-8"))
+    ]
+    assert outside == []

@@ -137,8 +137,9 @@ def axis_cli(repo_root, tmp_path_factory):
     rrd = base / "axis.rrd"
     scenario = repo_root / "scenarios" / "cartesian_axis.yaml"
     args = [str(scenario), "--out", str(base / "out"), "--rerun", str(rrd), "--rerun-full"]
-    rc, ((setup, study),) = cli_keeping_results(args)
+    rc, kept = cli_keeping_results(args)
     assert rc == 0
+    ((setup, study),) = kept
     return Recording(rrd), setup, study
 
 
@@ -222,8 +223,9 @@ def cell_cli(repo_root, tmp_path_factory):
     rrd = base / "cell.rrd"
     scenario = repo_root / "scenarios" / "welding_cell.yaml"
     args = [str(scenario), "--out", str(base / "out"), "--rerun", str(rrd), "--rerun-full"]
-    rc, ((setup, study),) = cli_keeping_results(args)
+    rc, kept = cli_keeping_results(args)
     assert rc == 0
+    ((setup, study),) = kept
     return Recording(rrd), setup, study, load_scenario(scenario)
 
 
