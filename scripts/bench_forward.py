@@ -10,14 +10,19 @@ physics step ``--dt``:
   physics step;
 * the **fast path** — ``mujoco.rollout`` records the steps, the whole-trace drive
   runs after them;
-* the bare step loop (``mj_step`` alone, no hook) as the floor.
+* the bare step loop (``mj_step`` alone, no hook) as the floor;
+* the mechanics split into one 6-dof model per robot (the robots never touch), all
+  four stepped by one ``mujoco.rollout`` call on ``--threads`` threads, with their
+  largest differences from the composed model (not bit for bit: the composed
+  model's sums run over all 24 dofs) — the measurement behind a per-robot forward
+  mode.
 
 It prints the simulated time over the wall time of each (the median of
 ``--repeats`` runs, measured in this one run), the energies of both paths (equal
 to 1e-9) and of the inverse mode, and the verdicts against the targets.
 Setting up (planning, feed-forward, compiling the model) is timed apart.
 
-    python scripts/bench_forward.py [--dt 1e-3] [--repeats 3] [--strategy O1]
+    python scripts/bench_forward.py [--dt 1e-3] [--repeats 3] [--strategy O1] [--threads 2]
 """
 
 from __future__ import annotations
@@ -59,6 +64,50 @@ def inputs(forward: CellForward, betas, T_b):
     return ctrl, np.array(q0), gamma
 
 
+def split_models(forward: CellForward):
+    """One servo model per robot (its placement alone in the cell), as CellForward builds
+    the composed one."""
+    from energy_sim.cell.layout import compose_cell
+    from energy_sim.robot.forward import build_servo_model
+
+    out = []
+    for p, robot in zip(forward.placements, forward.cell.robots, strict=True):
+        root = compose_cell([p], with_static_parts=False)
+        spec = [(p.prefix, robot.robot, robot.plan.home_pose)]
+        out.append(
+            build_servo_model(
+                root.to_xml_string(), root.get_assets(), spec, forward.settings.servo, forward.h
+            )
+        )
+    return out
+
+
+def split_rollout(models, ctrl, q0, actuators, threads: int):
+    """The N steps of every robot's model in one ``mujoco.rollout`` call: q (N, R, n) and
+    the actuator forces τ (N, R, n) after each step."""
+    import mujoco
+    from mujoco import rollout
+
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    states = []
+    for k, m in enumerate(models):
+        d = mujoco.MjData(m.model)
+        d.qpos[m.axes.qpos[0]] = q0[k]
+        s = np.empty(mujoco.mj_stateSize(m.model, full))
+        mujoco.mj_getState(m.model, d, s, full)
+        states.append(s)
+    N = ctrl.shape[0] - 1
+    controls = np.stack([ctrl[:N, actuators[k]] for k in range(len(models))])
+    datas = [mujoco.MjData(models[0].model) for _ in range(threads)]
+    state, sensors = rollout.rollout(
+        [m.model for m in models], datas, np.array(states), controls, chunk_size=1
+    )
+    off_q = mujoco.mj_stateSize(models[0].model, mujoco.mjtState.mjSTATE_TIME)
+    q = np.stack([state[k][:, off_q + m.axes.qpos[0]] for k, m in enumerate(models)], axis=1)
+    tau = np.stack([sensors[k][:, m.axes.sensor[0]] for k, m in enumerate(models)], axis=1)
+    return q, tau
+
+
 def timed(fn, repeats: int) -> tuple[float, float, object]:
     """Median wall time and median CPU time of this process [s], and the last result."""
     wall, cpu, out = [], [], None
@@ -75,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dt", type=float, default=1e-3, help="physics step [s]")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--strategy", default="O1", choices=[s.name for s in STRATEGIES])
+    parser.add_argument("--threads", type=int, default=2, help="threads of the split rollout")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     scenario = load_scenario(SCENARIO)
@@ -123,10 +173,16 @@ def main(argv: list[str] | None = None) -> int:
             for k in range(R)
         )
 
+    models = split_models(forward)
+
+    def split():
+        return split_rollout(models, ctrl, q0, sm.axes.actuator, args.threads)
+
     coupled()  # warm-up: compiled drive kernels, caches
     t_bare = timed(bare, args.repeats)
     t_coupled = timed(coupled, args.repeats)
     t_fast = timed(fast, args.repeats)
+    t_split = timed(split, args.repeats)
     E_c = [float(np.sum(tr.P_ac) * h) for tr in t_coupled[2]]
     E_f = [float(np.sum(tr.P_ac) * h) for tr in t_fast[2]]
     runs = forward.run(betas, T_b, loop="recorded")
@@ -138,6 +194,7 @@ def main(argv: list[str] | None = None) -> int:
         ("mj_step loop alone (floor)", t_bare),
         ("coupled: drive hook every step", t_coupled),
         ("fast path: rollout + whole drive", t_fast),
+        (f"split: 4 x 6-dof rollout, {args.threads} thr.", t_split),
     ):
         print(
             f"{label:<34} {wall:>9.3f} {period / wall:>12.1f} {1e6 * wall / N:>8.1f}   "
@@ -146,6 +203,13 @@ def main(argv: list[str] | None = None) -> int:
     print(
         "(CPU: this process's CPU time; on a shared machine the wall clock also counts the "
         "other processes)"
+    )
+    composed = rollout_record(sm.model, sm.axes, ctrl, q0)
+    q_split, tau_split = t_split[2]
+    print(
+        f"split (mechanics only) vs composed model: max |dq| "
+        f"{np.abs(q_split - composed.q[1:]).max():.1e} rad, max |dtau| "
+        f"{np.abs(tau_split - composed.tau_m[:N]).max():.1e} N m"
     )
     worst = max(abs(a - b) / b for a, b in zip(E_c, E_f, strict=True))
     print(f"energies [kJ], coupled: {' '.join(f'{e / 1e3:.3f}' for e in E_c)}")
