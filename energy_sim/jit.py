@@ -23,6 +23,7 @@ them (:data:`PACKAGE_STAMP` is then False).
 from __future__ import annotations
 
 import hashlib
+import os
 import sys
 from pathlib import Path
 
@@ -51,7 +52,13 @@ def _layer_files(root: Path) -> list[Path]:
         path = root / name
         if not path.exists():
             raise FileNotFoundError(f"compiled layer {name!r} not found below {root}")
-        files += sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        if not path.is_dir():
+            files.append(path)
+            continue
+        for folder, subfolders, names in os.walk(path):
+            # numba's cache files are most of a layer's entries: not walked
+            subfolders[:] = sorted(d for d in subfolders if d != "__pycache__")
+            files += [Path(folder, n) for n in sorted(names) if n.endswith(".py")]
     return files
 
 
