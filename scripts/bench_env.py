@@ -1,6 +1,10 @@
-"""Speed of the Gymnasium environments: env steps per second (issue 11 targets).
+"""Speed of the Gymnasium environments: env steps per second (issue 11 and 24 targets).
 
-Targets: WeldingCell-v0 >= 1000 steps/s (goal >= 2000), CartesianAxis-v0 >= 5000.
+Targets: WeldingCell-v0 >= 1000 steps/s (goal >= 2000), CartesianAxis-v0 >= 5000;
+the batched WeldingCell-v0 (``make_vec(..., vectorization_mode="vector_entry_point",
+evaluation="table")``) >= 100 000 cycles/s at N = 1024 envs, printed as a ratio to
+the single env of the same run, with its memory per env (tracemalloc: the batch's
+state and one step's arrays, N = 1024 against N = 64) and the tables it shares.
 Each case steps a random policy (a seeded action sequence drawn beforehand) and
 reports the median rate of ``--repeats`` runs. Beside the cell env it times the
 four bare ``CellRobot.energy`` calls of one cycle, so that the env's own
@@ -23,6 +27,53 @@ import numpy as np
 import energy_sim.envs  # noqa: F401  (registers the ids)
 
 CELL_TARGET, CELL_GOAL, AXIS_TARGET = 1000.0, 2000.0, 5000.0
+BATCH_TARGET, BATCH_N = 100_000.0, 1024
+
+
+def batched_rate(env_id: str, n: int, steps: int, repeats: int, **kwargs) -> float:
+    """Median cycles (env steps) per second of the batched env with ``n`` envs."""
+    env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())  # warm-up
+    out = []
+    for _ in range(repeats):
+        actions = rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
+        t = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        out.append(steps * n / (time.perf_counter() - t))
+    env.close()
+    return float(np.median(out))
+
+
+def batch_memory(env_id: str, **kwargs) -> tuple[float, float]:
+    """(bytes per env, shared bytes) of the batched env: the growth from N = 64 to
+    N = 1024 of its state after a reset plus one step's peak, per env; and its tables."""
+    import tracemalloc
+
+    def footprint(n: int) -> int:
+        tracemalloc.start()
+        env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+        env.reset(seed=0)
+        before = tracemalloc.get_traced_memory()[0]
+        tracemalloc.reset_peak()
+        env.step(env.action_space.sample())
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        state = env.unwrapped
+        tables = getattr(state, "_tables", None)
+        shared = 0
+        if tables is not None:
+            shared = sum(
+                a.nbytes for t in tables.tables for a in (t.beta, t.values, t._u, t._du, t._dy)
+            )
+        env.close()
+        return before + (peak - before), shared
+
+    small, shared = footprint(64)
+    large, _ = footprint(BATCH_N)
+    return (large - small) / (BATCH_N - 64), float(shared)
 
 
 def rate(env, steps: int, repeats: int, seed: int = 0, new_draws: bool = False) -> float:
@@ -124,6 +175,26 @@ def main(argv: list[str] | None = None) -> int:
         f"{'  the same periods from an empty segment cache':58s} "
         f"{paired['reference']:10.0f}  segment cache {paired['speedup']:.1f}x faster (paired runs)"
     )
+    # the batched env (issue 24): cycles/s as a ratio to the single env of this run
+    few_steps = max(steps // 10, 20)
+    single_table = rate(
+        gym.make("energy_sim/WeldingCell-v0", evaluation="table").unwrapped, steps, rep
+    )
+    name = 'WeldingCell-v0, evaluation="table", single env'
+    print(f"{name:58s} {single_table:10.0f}  {single_table / r_env:.2f}x the exact single env")
+    for n in (64, BATCH_N):
+        r = batched_rate("energy_sim/WeldingCell-v0", n, few_steps, rep, evaluation="table")
+        met = ("target met" if r >= BATCH_TARGET else "BELOW target") if n == BATCH_N else ""
+        name = f"WeldingCell-v0 batched, N = {n} (cycles/s)"
+        print(
+            f"{name:58s} {r:10.0f}  {r / r_env:.0f}x the exact single env {met}"
+            + (f" (target {BATCH_TARGET:.0f})" if met else "")
+        )
+    per_env, shared = batch_memory("energy_sim/WeldingCell-v0", evaluation="table")
+    print(
+        f"{'  memory':58s} {per_env:10.0f}  bytes per env (state and one step's arrays); "
+        f"tables shared by all envs {shared / 1e6:.1f} MB"
+    )
     const = gym.make("energy_sim/WeldingCell-v0").unwrapped
     const.reset(seed=0)
     a = np.zeros(const.n_robots, dtype=np.float32)
@@ -159,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
             ("target met" if r >= AXIS_TARGET else "BELOW target") if not kw else "informative"
         )
         print(f"{name:58s} {r:10.0f}  {verdict} (target {AXIS_TARGET:.0f})")
+    axis_single = rate(gym.make("energy_sim/CartesianAxis-v0").unwrapped, 5 * steps, rep)
+    r = batched_rate("energy_sim/CartesianAxis-v0", BATCH_N, few_steps, rep)
+    name = f"CartesianAxis-v0 batched, N = {BATCH_N} (round trips/s)"
+    print(f"{name:58s} {r:10.0f}  {r / axis_single:.0f}x the single env (closed form)")
     if args.forward_steps > 0:  # a whole MuJoCo run of the 49.7 s cycle per step
         env = gym.make("energy_sim/WeldingCell-v0", dynamics="forward").unwrapped
         env.reset(seed=0)

@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 from energy_sim.axis.model import AxisParams
 from energy_sim.axis.profiles import PtpProfile
 
@@ -41,22 +43,32 @@ def coefficients(params: AxisParams, direction: int = 1) -> CarabinCoefficients:
 
 def move_energy(profile: PtpProfile, params: AxisParams, direction: int = 1) -> float:
     """Energy [J] of one move, Carabin (7) (trapezoidal) or corrected (8)."""
+    p = profile
+    return move_energies(p.kind, params, direction, p.L_m, p.T_s, p.t1_s, p.t3_s)
+
+
+def move_energies(kind: str, params: AxisParams, direction: int, L, T, t1, t3):
+    """:func:`move_energy` of profile ``kind`` for floats or arrays of (L [m], T [s],
+    t1 [s], t3 [s]) (validated by the caller, as :class:`PtpProfile` does): the same
+    operations in the same order for both, so an array's elements equal the floats'
+    bit for bit (the batched environment relies on it)."""
     c = coefficients(params, direction)
-    L, T, t1, t3 = profile.L_m, profile.T_s, profile.t1_s, profile.t3_s
-    den = (2 * T - t1 - t3) ** 2
-    if profile.kind == "trapezoidal":
+    span = 2 * T - t1 - t3
+    den = span * span  # products, not ** (libm's pow and numpy's square may differ by an ulp)
+    L2 = L * L
+    if kind == "trapezoidal":
         return (  # Carabin (7)
             c.c4 * T
             + c.c3 * L
-            + c.c2 * 4 * L**2 * (T - 2 / 3 * t1 - 2 / 3 * t3) / den
-            + c.c1 * 4 * L**2 * (t1 + t3) / (den * t1 * t3)
+            + c.c2 * 4 * L2 * (T - 2 / 3 * t1 - 2 / 3 * t3) / den
+            + c.c1 * 4 * L2 * (t1 + t3) / (den * t1 * t3)
         )
     inner = (  # Carabin (8), corrected first term (errata (docs/errata.md))
         0.5 * c.c1 * math.pi**2 * (1 / t1 + 1 / t3)
         + 4 * c.c2 * (T - t1 - t3)
         + 1.5 * c.c2 * (t1 + t3)
     )
-    return inner * L**2 / den + c.c3 * L + c.c4 * T
+    return inner * L2 / den + c.c3 * L + c.c4 * T
 
 
 def round_trip_energy(profile: PtpProfile, params: AxisParams) -> float:
@@ -77,7 +89,6 @@ def optimal_t1_roots(kind: str, T_s: float, params: AxisParams) -> list[float]:
     corrected (8) gives 10c2·t³ − 6T·c2·t² − 6c1π²·t + 2T·c1π² (tests check
     it against a numerical minimisation of (8)).
     """
-    import numpy as np
 
     c = coefficients(params)
     T = T_s
@@ -102,18 +113,27 @@ def motor_peaks(profile: PtpProfile, params: AxisParams, direction: int) -> tupl
     and, for the cycloidal ramps, where dτ/dθ = 0:
     c + f_v·K_r·v0/2 ± √((J·A)² + (f_v·K_r·v0/2)²) with A the ramp's peak acceleration.
     """
+    p = profile
+    w, tau = motor_peaks_of(p.kind, params, direction, p.v0, p.t1_s, p.t3_s)
+    return float(w), float(tau)
+
+
+def motor_peaks_of(kind: str, params: AxisParams, direction: int, v0, t1, t3):
+    """:func:`motor_peaks` for floats or arrays of (cruise speed v0 [m/s], t1 [s], t3 [s]),
+    the same operations for both (as :func:`move_energies`)."""
     p = params
     K_r = p.K_r
     J = p.motor_inertia_kg_m2 / K_r + p.load_mass_kg * K_r
     c = (p.coulomb_friction_N + direction * p.gravity_along_axis_N) * K_r
-    v0 = profile.v0
     fv = p.viscous_friction_N_s_per_m * K_r * v0  # friction torque at cruise speed
-    t1, t3 = profile.t1_s, profile.t3_s
-    if profile.kind == "trapezoidal":
+    if kind == "trapezoidal":
         A, D = v0 / t1, v0 / t3
         cand = (J * A + c, J * A + fv + c, fv + c, -J * D + fv + c, -J * D + c)
     else:
         A, D = math.pi * v0 / (2 * t1), math.pi * v0 / (2 * t3)
         h = 0.5 * fv
-        cand = (c, fv + c, h + c + math.hypot(J * A, h), h + c - math.hypot(J * D, h))
-    return v0 / K_r, max(abs(x) for x in cand)
+        cand = (c, fv + c, h + c + np.hypot(J * A, h), h + c - np.hypot(J * D, h))
+    peak = np.abs(cand[0])
+    for x in cand[1:]:
+        peak = np.maximum(peak, np.abs(x))
+    return v0 / K_r, peak

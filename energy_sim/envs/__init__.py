@@ -40,12 +40,14 @@ if WELDING_CELL_ID not in gym.registry:
     gym.register(
         id=WELDING_CELL_ID,
         entry_point="energy_sim.envs.welding_cell:WeldingCellEnv",
+        vector_entry_point="energy_sim.envs.vector:make_vector_env",
         max_episode_steps=CELL_MAX_EPISODE_STEPS,
     )
 if CARTESIAN_AXIS_ID not in gym.registry:
     gym.register(
         id=CARTESIAN_AXIS_ID,
         entry_point="energy_sim.envs.cartesian_axis:CartesianAxisEnv",
+        vector_entry_point="energy_sim.envs.vector:make_axis_vector_env",
         max_episode_steps=AXIS_MAX_EPISODE_STEPS,
     )
 

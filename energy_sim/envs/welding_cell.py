@@ -25,6 +25,7 @@ from energy_sim.cell.cycle import TIMING_COLUMNS, CellCycles, longest_period_s
 from energy_sim.cell.forward import ForwardCycles
 from energy_sim.cell.period import REFERENCE_BETA, REFERENCE_T_B_S, Cell
 from energy_sim.cell.study import CellSetup
+from energy_sim.cell.table import CellTables
 from energy_sim.cell.variability import ProductionVariability
 from energy_sim.checks import check_interval, check_number
 from energy_sim.drive.brakes import T_MIN_S
@@ -54,6 +55,33 @@ _ledger_values = attrgetter(*_LEDGER_FIELDS)
 DYNAMICS = ("inverse", "forward")
 #: What the action sets: the move home's β per robot (Meike), or every free move's.
 ACTIONS = ("beta_home", "per_move")
+#: How a cycle is evaluated: each period exactly (one compiled call per robot), or looked
+#: up in the robots' period tables (:mod:`energy_sim.cell.table`; the batched env's way).
+EVALUATIONS = ("exact", "table")
+
+
+class CycleTiming(NamedTuple):
+    """The timing of one stepped cycle, per robot (n,) and of the cycle."""
+
+    period_s: np.ndarray
+    brake_cycles: np.ndarray  #: int64
+    late: np.ndarray  #: bool
+    cycle_time_s: float
+    nominal_s: float
+    excess_s: float
+
+    @classmethod
+    def of(cls, cycle) -> CycleTiming:
+        """From a :class:`~energy_sim.cell.cycle.Cycle` (the exact evaluation)."""
+        runs = cycle.periods
+        return cls(
+            np.array([r.period_s for r in runs]),
+            np.array([r.brake_cycles for r in runs]),
+            cycle.late,
+            cycle.cycle_time_s,
+            cycle.nominal_s,
+            cycle.excess_s,
+        )
 
 
 class MoveLayout(NamedTuple):
@@ -93,6 +121,27 @@ def cell_setup(scenario: str | os.PathLike | Scenario | CellSetup | Cell | None)
     built once per process and content, :func:`~energy_sim.envs.scenarios.setup_of`)."""
     accepted = {CellSetup: lambda s: s, Cell: CellSetup}
     return setup_of(scenario, "welding_cell", DEFAULT_SCENARIO, build_cell, accepted)
+
+
+def _check_table(evaluation, dynamics, action, brake_delay, variability) -> str:
+    """``evaluation``, checked against the options a period table can serve."""
+    if not isinstance(evaluation, str) or evaluation not in EVALUATIONS:
+        raise ParameterError(f"evaluation = {evaluation!r}: must be 'exact' or 'table'")
+    if evaluation == "table":
+        refusals = (
+            (dynamics != "inverse", f"dynamics = {dynamics!r}", "dynamics='inverse'"),
+            (action != "beta_home", f"action = {action!r}", "action='beta_home'"),
+            (brake_delay == "action", "brake_delay = 'action'", "a fixed brake_delay in s"),
+            (variability.enabled, "variability on", "no variability (one timing)"),
+        )
+        for refused, what, needs in refusals:
+            if refused:
+                raise ParameterError(
+                    f"evaluation = 'table' with {what}: a period table holds one robot's "
+                    f"periods over β at one timing and brake delay; it needs {needs} "
+                    "(or use evaluation='exact')"
+                )
+    return evaluation
 
 
 def _modes(dynamics, action, setup: CellSetup) -> tuple[str, str]:
@@ -248,6 +297,12 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
       a ``Cell`` or ``CellSetup`` without forward settings).
     * ``action``: ``"beta_home"`` (default: the move home's β per robot, Meike)
       or ``"per_move"`` (every free move's time scale; Action Space).
+    * ``evaluation``: ``"exact"`` (default: each period one compiled call) or
+      ``"table"`` (each robot's periods looked up in a table over β,
+      :mod:`energy_sim.cell.table`, within ~1e-7 of the exact energies and with
+      the exact timing; the batched env's evaluation, docs/envs.md). ``"table"``
+      needs the inverse dynamics, ``action="beta_home"``, a fixed ``brake_delay``
+      and no ``variability``.
     * ``render_mode``: None only (nothing to render).
 
     ## Version History
@@ -255,7 +310,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
     * v0: initial version; the ``dynamics`` and ``action`` arguments added
       later; then the on-time default action range (each robot's β from its
       β_min; ``allow_late=True`` gives the earlier [0.02, 1] for every robot,
-      with the cell's mean power as the default late penalty).
+      with the cell's mean power as the default late penalty); then ``evaluation``
+      and the vector entry point (``gymnasium.make_vec``, docs/envs.md).
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012  (Gymnasium's class attribute)
@@ -274,6 +330,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         invalid_action: Literal["clip", "raise"] = "clip",
         dynamics: Literal["inverse", "forward"] | None = None,
         action: Literal["beta_home", "per_move"] = "beta_home",
+        evaluation: Literal["exact", "table"] = "exact",
         render_mode: str | None = None,
     ) -> None:
         if render_mode is not None:
@@ -291,6 +348,10 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         self.variability = ProductionVariability.from_value(variability)
         setup = cell_setup(scenario)
         self.dynamics, self.action = _modes(dynamics, action, setup)
+        self.evaluation = _check_table(
+            evaluation, self.dynamics, self.action, brake_delay, self.variability
+        )
+        self._tables: CellTables | None = None  # evaluation="table": built on the first reset
         self._setup = setup
         self._forward: ForwardCycles | None = None  # the current cell's, built on first use
         self.base_cell = setup.cell
@@ -387,6 +448,13 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         tm = self.base_cell.timing
         E = sum(r.energy_J(REFERENCE_BETA, REFERENCE_T_B_S, tm) for r in self.base_cell.robots)
         return E / (tm.t_gc_s + tm.t_t_s) / 1000.0
+
+    @property
+    def table_error_rel(self) -> float | None:
+        """With ``evaluation="table"``: the tables' estimated largest relative error of a
+        period's energy (:class:`~energy_sim.cell.table.PeriodTable`), after the first
+        reset; else None."""
+        return None if self._tables is None else self._tables.error_rel
 
     @property
     def action_names(self) -> tuple[str, ...]:
@@ -541,6 +609,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             beta_min = np.asarray(cell.timing.beta_min, dtype=float)
             raised = beta < beta_min * (1.0 - BETA_MIN_RTOL)
             beta = np.maximum(beta, beta_min)
+        if self._tables is not None:
+            return self._step_table(beta, T_b, clipped)
         cycle = self._cycles.cycle(beta.tolist(), T_b.tolist())
         runs = cycle.periods
         if forward:  # the forward cycle's phases and ledgers in place of the inverse ones
@@ -561,7 +631,27 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         extra["feasible"] = self._reference_ok & self._supply_ok & (beta >= self._scale_lo - 1e-12)
         if forward:  # and the servos never at the peak torque longer than allowed
             extra["feasible"] &= fc.saturation_s.max(axis=1) <= FORWARD_SATURATION_TOL_S
-        return self._finish(cycle, flat, ledgers, beta, T_b, clipped, extra)
+        ledger = np.array([_ledger_values(lg) for lg in ledgers]).T.copy()  # (fields, n)
+        return self._finish(CycleTiming.of(cycle), flat, ledger, beta, T_b, clipped, extra)
+
+    def _step_table(self, beta: np.ndarray, T_b: np.ndarray, clipped: bool):
+        """step() of ``evaluation="table"``: the cycle from the robots' period tables."""
+        c = self._tables.evaluate(beta[None])
+        late = c.late[0]
+        timing = CycleTiming(
+            c.period_s[0],
+            c.brake_cycles[0],
+            late,
+            float(c.cycle_time_s[0]),
+            self._tables.nominal_s,
+            float(c.excess_s[0]),
+        )
+        values = c.values[0]
+        flat, ledger = values[:, : len(ROBOT_PARTS)], values[:, len(ROBOT_PARTS) :].T.copy()
+        extra = {
+            "feasible": self._reference_ok & self._supply_ok & (beta >= self._scale_lo - 1e-12)
+        }
+        return self._finish(timing, flat, ledger, beta, T_b, clipped, extra)
 
     def _step_plans(self, x: np.ndarray, clipped: bool):
         """step() of ``action="per_move"``: every robot's period at its plan."""
@@ -584,19 +674,20 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                 ]
             ),
         }
-        return self._finish(cycle, flat, [r.ledger for r in runs], beta, T_b, clipped, extra)
+        ledger = np.array([_ledger_values(r.ledger) for r in runs]).T.copy()  # (fields, n)
+        return self._finish(CycleTiming.of(cycle), flat, ledger, beta, T_b, clipped, extra)
 
-    def _finish(self, cycle, flat, ledgers, beta, T_b, clipped, extra):
-        """The observation, reward and info of a step from its cycle's phases (n, 4) [J]."""
+    def _finish(self, cycle: CycleTiming, flat, ledger, beta, T_b, clipped, extra):
+        """The observation, reward and info of a step from its cycle's phases (n, 4) [J] and
+        ledger (fields, n) [J]."""
         cell = self.cell
-        runs = cycle.periods
         parts = exact_parts(flat / -1000.0)
         penalty = 0.0  # on time (or no penalty): exactly 0, never -0.0
         if cycle.excess_s != 0.0 and self.late_penalty_kJ_per_s != 0.0:
             penalty = float(exact_parts(-self.late_penalty_kJ_per_s * cycle.excess_s)) + 0.0
         energy = -parts.sum(axis=1)  # exact (multiples of 2^-36)
         reward = float(parts.sum() + penalty)
-        ledger = np.array([_ledger_values(lg) for lg in ledgers]).T.copy()  # (fields, n)
+        violation = bool(cycle.late.any())
         info = {
             "beta": beta.copy(),
             "T_b_s": T_b.copy(),
@@ -608,13 +699,13 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             "energy_kJ": energy,
             "cell_energy_kJ": float(energy.sum()),
             "ledger_J": dict(zip(_LEDGER_FIELDS, ledger, strict=True)),
-            "period_s": np.array([r.period_s for r in runs]),
+            "period_s": cycle.period_s.copy(),
             "late": cycle.late.copy(),
-            "brake_cycles": np.array([r.brake_cycles for r in runs]),
+            "brake_cycles": cycle.brake_cycles.copy(),
             "cycle_time_s": cycle.cycle_time_s,
             "nominal_cycle_time_s": cycle.nominal_s,
             "cycle_time_excess_s": cycle.excess_s,
-            "cycle_time_violation": cycle.violation,
+            "cycle_time_violation": violation,
             "t_gc_s": self._t_gc_s,
             "t_t_s": cell.timing.t_t_s,
             **extra,
@@ -622,7 +713,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last_kJ = energy.copy()
         if self.variability.enabled and self.variability.resample == "cycle":
             self._set_cell(self.variability.draw_cell(self.base_cell, self.np_random))
-        terminated = bool(cycle.violation and self.terminate_on_violation)
+        terminated = bool(violation and self.terminate_on_violation)
         return self._observe(), reward, terminated, False, info
 
     # --- internals --------------------------------------------------------------------
@@ -648,6 +739,11 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                     )
                     self._move_s.append(D[list(L.free)])
                     self._slack_s.append(max(tm.t_gc_s - program, 0.0))
+        if self.evaluation == "table":  # one table per robot over its action range
+            T_b = float(self.brake_delay)
+            self._tables = CellTables(
+                cell, T_b, self._actions.lo[: self.n_robots], self.beta_range[1]
+            )
         if self._forward is None or cell is not self._forward.cell:
             f = self._setup
             self._forward = ForwardCycles(cell, f.forward, f.dt_s, f.placements)

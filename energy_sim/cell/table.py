@@ -1,0 +1,348 @@
+"""Tabulated periods: a robot's period energies over β, looked up for many β at once.
+
+The exact evaluation of one period (:meth:`~energy_sim.cell.period.CellRobot.energy`,
+one compiled call) costs 20-90 µs on the bundled cell, most of it the drive chain
+over the move home's samples. A learner that evaluates thousands of cycles per
+second at one cell timing and one brake delay needs E_k(β) many times over the
+same curve: :class:`PeriodTable` evaluates it once on a grid and interpolates.
+
+**The table.** :data:`TABLE_POINTS` knots uniform in β over the robot's action
+range [lo, hi], each an exact period: its energy by phase
+(:class:`~energy_sim.cell.period.PeriodParts`, Meike (42)) and by destination
+(:class:`~energy_sim.drive.ledger.EnergyLedger`, Meike (12)-(34)), the
+:data:`COLUMNS`. Between knots every column is interpolated linearly in β, so
+the parts still sum to the interpolated energy and the ledger still closes
+(each is linear in the knots' values, which close). Where the energy jumps
+(a brake chopper episode more or less on the DC bus, or the brakes at home
+closing or not: both change the energy by a finite step at one β), the jump is
+located by bisection to :data:`JUMP_ATOL` in β and both sides become knots, as
+the planner does (:mod:`energy_sim.period.planner`): the table is then linear
+on each side and exact at the edges.
+
+**The timing is not tabulated.** The period, the late flag and the brake
+cycles of a β are computed from the program's segment durations in the period
+kernel's own order of operations (:func:`~energy_sim.period.kernel.program_duration`,
+:func:`~energy_sim.period.kernel.wait_at_home`, Meike (46)-(50)): they equal the
+exact evaluation's to the last bit.
+
+**Its error.** Linear interpolation of a smooth curve errs by h²/8·|E''|; the
+table estimates its own error from its knots (the table of every other knot,
+evaluated at the knots left out, errs ~4× more than the full table) and keeps
+it in :attr:`PeriodTable.error_rel`. On the bundled welding cell (4097 knots,
+T_b = 5 s, the on-time ranges) the measured largest relative error of the
+energy against the exact evaluation is ~1.5e-7 (docs/envs.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import numpy as np
+
+from energy_sim.cache import LRUCache
+from energy_sim.cell.cycle import LATE_TOL_S as CYCLE_LATE_TOL_S
+from energy_sim.cell.period import Cell, CellRobot, PeriodEnergy
+from energy_sim.drive.brakes import BRAKE_TOL_S, effective_brake_delay
+from energy_sim.drive.ledger import EnergyLedger
+from energy_sim.exceptions import ParameterError
+from energy_sim.period.kernel import LATE_TOL_S
+from energy_sim.period.reference import MOVE
+
+#: Knots of a table over the robot's β range (2^12 + 1: the step of [0.02, 1] is 2.4e-4).
+TABLE_POINTS = 4097
+#: A knot-to-knot change that departs from both neighbours' by more than this times
+#: the larger of them (plus :data:`JUMP_REL` of the energy) is a jump, located by
+#: bisection (:func:`_jumps`).
+JUMP_FACTOR = 2.0
+JUMP_REL = 1e-7
+#: A jump's edges are located to this [β] (the planner's resolution).
+JUMP_ATOL = 1e-9
+#: Jumps located per table; beyond them the table interpolates across (stated in
+#: :attr:`PeriodTable.unresolved_jumps`).
+MAX_JUMPS = 64
+_LEDGER_FIELDS = tuple(f.name for f in dataclasses.fields(EnergyLedger))
+#: The tabulated columns [J]: the period's phases (PeriodParts order), then its ledger.
+COLUMNS = ("program_J", "move_home_J", "hold_J", "brakes_closed_J", *_LEDGER_FIELDS)
+N_PARTS = 4
+#: Tables kept per process (one robot, timing, brake delay and range each; a table of
+#: 4097 knots is ~0.5 MB).
+TABLE_CACHE_SIZE = 64
+
+
+def _row(p: PeriodEnergy) -> list[float]:
+    return [*p.parts, *dataclasses.astuple(p.ledger)]
+
+
+def _jumps(E: np.ndarray) -> np.ndarray:
+    """The cells of ``E`` (knot j to j + 1) where it jumps: the cell's change departs from
+    each neighbour's change by more than :data:`JUMP_FACTOR` times the larger of the
+    neighbours' changes (plus :data:`JUMP_REL` of the energy). A smooth curve changes
+    like its neighbours to O(h²); a kink — even a V — by at most twice its neighbours'
+    change; a cell beside a jump changes like its other neighbour: none is a jump."""
+    d = np.diff(E)
+    if len(d) < 2:
+        return np.empty(0, dtype=int)
+    left = np.concatenate([d[1:2], d[:-1]])  # the first and last cells: one neighbour
+    right = np.concatenate([d[1:], d[-2:-1]])
+    size = JUMP_FACTOR * np.maximum(np.abs(left), np.abs(right)) + JUMP_REL * np.abs(E[:-1])
+    return np.flatnonzero((np.abs(d - left) > size) & (np.abs(d - right) > size))
+
+
+class PeriodTable:
+    """Robot ``k``'s period at brake delay ``T_b_s`` over β ∈ [lo, hi], tabulated.
+
+    :meth:`lookup` gives the :data:`COLUMNS` of many β at once; :meth:`timing`
+    their exact period, late flag and brake cycles.
+    """
+
+    def __init__(
+        self, cell: Cell, k: int, T_b_s: float, lo: float, hi: float, points: int = TABLE_POINTS
+    ) -> None:
+        if not 0.0 < lo <= hi <= 1.0:
+            raise ParameterError(f"beta range [{lo!r}, {hi!r}]: must satisfy 0 < lo <= hi <= 1")
+        if isinstance(points, bool) or not isinstance(points, int) or points < 3:
+            raise ParameterError(f"table points = {points!r}: must be an integer >= 3")
+        robot: CellRobot = cell.robots[k]
+        tm = cell.timing
+        self.robot, self.cell_timing = robot, tm
+        self.T_b_s, self.lo, self.hi = float(T_b_s), float(lo), float(hi)
+        self._window = tm.t_gc_s + tm.t_t_s
+        self._t_t = tm.t_t_s
+        self._T_close = effective_brake_delay(T_b_s)
+        self._segments = self._program_segments()
+        top = self._energy(self.hi)
+        # the waits' brake cycles (their delays are fixed: open), then home's by β
+        wait_home = top.period_s - top.t_prog_end_s
+        self._wait_cycles = top.brake_cycles - int(self._closes(np.array([wait_home]))[0])
+        if lo == hi:  # one value of β: one knot
+            self.beta = np.array([self.hi])
+            self.values = np.array([_row(top)])
+            self.error_rel, self.edges, self.unresolved_jumps = 0.0, np.empty(0), 0
+        else:
+            self._build(points, top)
+        self._u = 1.0 / self.beta
+        self._du = np.diff(self._u)
+        self._dy = np.diff(self.values, axis=0)
+
+    # --- building -------------------------------------------------------------------
+
+    def _energy(self, beta: float) -> PeriodEnergy:
+        """The exact period at β (one compiled call)."""
+        return self.robot.energy(beta, self.T_b_s, self.cell_timing)
+
+    def _program_segments(self) -> list[tuple[float, bool]]:
+        """(duration at β = 1 [s], scaled by β) of each program segment, kernel order."""
+        model = self.robot.timed(self.cell_timing)
+        ref = model.reference
+        # the moves the plan scales by β: the move home's (Meike's t_h)
+        scaled = self.robot.home_plan(0.5, self.T_b_s, self.cell_timing).scales != 1.0
+        return [
+            (float(ref.duration[s]), bool(ref.kind[s] == MOVE and scaled[ref.scale[s]]))
+            for s in range(ref.kind.shape[0])
+        ]
+
+    def _build(self, points: int, top: PeriodEnergy) -> None:
+        betas = np.geomspace(self.lo, self.hi, points)  # uniform in log β
+        betas[0], betas[-1] = self.lo, self.hi
+        rows = [_row(self._energy(b)) for b in betas[:-1].tolist()] + [_row(top)]
+        values = np.array(rows)
+        E = values[:, :N_PARTS].sum(axis=1)
+        jumps = _jumps(E)
+        self.unresolved_jumps = max(0, len(jumps) - MAX_JUMPS)
+        xs, ys, edges = [betas], [values], []
+        for j in jumps[:MAX_JUMPS].tolist():
+            a, b = float(betas[j]), float(betas[j + 1])
+            Ea, Eb = float(E[j]), float(E[j + 1])
+            mid = 0.5 * (Ea + Eb)
+            lower = Ea < mid
+            pa = pb = None
+            while b - a > JUMP_ATOL:
+                x = 0.5 * (a + b)
+                p = self._energy(x)
+                if (p.E_J < mid) == lower:
+                    a, pa = x, p
+                else:
+                    b, pb = x, p
+            new = [(x, p) for x, p in ((a, pa), (b, pb)) if p is not None]
+            if new:
+                xs.append(np.array([x for x, _ in new]))
+                ys.append(np.array([_row(p) for _, p in new]))
+            edges.append(a)
+        switches = self._switches(betas)
+        for _, a, b in switches:  # the timing's own switches, located exactly
+            xs.append(np.array([a, b]))
+            ys.append(np.array([_row(self._energy(a)), _row(self._energy(b))]))
+            edges.append(a)
+        x = np.concatenate(xs)
+        y = np.concatenate(ys)
+        order = np.argsort(x, kind="stable")
+        x, y = x[order], y[order]
+        keep = np.concatenate([[True], np.diff(x) > 0])
+        self.beta, self.values, self.edges = x[keep], y[keep], np.array(edges)
+        self._u = 1.0 / self.beta
+        cells = np.array([*jumps.tolist(), *(j for j, _, _ in switches)], dtype=int)
+        self.error_rel = self._error_estimate(betas, E, cells)
+
+    def _switches(self, betas: np.ndarray) -> list[tuple[int, float, float]]:
+        """The β where the timing switches between knots — the program ends after t_gc
+        (Meike (48): the wait at home becomes t_t) or the brakes at home close — each as a
+        pair a < b within :data:`JUMP_ATOL` on its two sides, by bisection on the timing
+        alone (exact and cheap: no energy is evaluated); with the cell j it lies in."""
+
+        def state(b):
+            tm = self.timing(np.atleast_1d(b))
+            return np.stack([tm.forbidden.astype(np.int64), tm.brake_cycles], axis=1)
+
+        s = state(betas)
+        out = []
+        for j in np.flatnonzero(np.any(s[1:] != s[:-1], axis=1)).tolist():
+            a, b = float(betas[j]), float(betas[j + 1])
+            sa = s[j]
+            while b - a > JUMP_ATOL:
+                x = 0.5 * (a + b)
+                if np.array_equal(state(x)[0], sa):
+                    a = x
+                else:
+                    b = x
+            out.append((j, a, b))
+        return out
+
+    @staticmethod
+    def _error_estimate(betas, E, cells) -> float:
+        """The uniform grid's interpolation error, estimated: every other knot
+        interpolated from its neighbours errs ~4× the full grid's (h² of linear
+        interpolation); the ``cells`` with a jump or a switch are left out (their edges
+        are knots)."""
+        if len(betas) < 3:
+            return 0.0
+        odd = np.arange(1, len(betas) - 1, 2)
+        bad = set(cells.tolist()) | {j + 1 for j in cells.tolist()}
+        odd = np.array([i for i in odd.tolist() if i not in bad and i - 1 not in bad], dtype=int)
+        if len(odd) == 0:
+            return 0.0
+        u = 1.0 / betas
+        w = (u[odd] - u[odd - 1]) / (u[odd + 1] - u[odd - 1])
+        coarse = E[odd - 1] * (1.0 - w) + E[odd + 1] * w
+        scale = np.maximum(np.abs(E[odd]), 1e-300)
+        return float(np.max(np.abs(coarse - E[odd]) / scale)) / 4.0
+
+    # --- looking up -----------------------------------------------------------------
+
+    def lookup(self, beta: np.ndarray) -> np.ndarray:
+        """The :data:`COLUMNS` [J] at each β of ``beta`` (N,): (N, C), linear between knots
+        (β outside [lo, hi] is a caller's error: the action map keeps β inside)."""
+        if len(self.beta) == 1:
+            return np.repeat(self.values, len(beta), axis=0)
+        i = np.searchsorted(self.beta, beta, side="right") - 1
+        np.clip(i, 0, len(self.beta) - 2, out=i)
+        t = (1.0 / beta - self._u[i]) / self._du[i]  # linear in 1/β
+        return self.values[i] + t[:, None] * self._dy[i]
+
+    def program_s(self, beta: np.ndarray) -> np.ndarray:
+        """The program's duration [s] at each β: Σ D/β over the move home + the rest, in
+        the order of :func:`~energy_sim.period.kernel.program_duration` (bit for bit)."""
+        total = np.zeros(len(beta))
+        for D, scaled in self._segments:
+            total = total + (D / beta if scaled else D / 1.0)
+        return total
+
+    def _closes(self, wait_s: np.ndarray) -> np.ndarray:
+        return self._T_close < wait_s - BRAKE_TOL_S  # brakes.brake_closes
+
+    def timing(self, beta: np.ndarray) -> Timing:
+        """Each β's period [s], forbidden-zone flag and brake cycles (Meike (46)-(50))."""
+        program = self.program_s(beta)
+        wait = np.maximum(self._window - program, self._t_t)  # kernel.wait_at_home
+        forbidden = program > self._window - self._t_t + LATE_TOL_S  # kernel.is_late
+        cycles = self._wait_cycles + self._closes(wait).astype(np.int64)
+        return Timing(program + wait, forbidden, cycles)
+
+
+class Timing(NamedTuple):
+    period_s: np.ndarray  #: (N,) the period [s]
+    forbidden: np.ndarray  #: (N,) bool: the program ends after t_gc (Meike (48))
+    brake_cycles: np.ndarray  #: (N,) int64
+
+
+_TABLES: LRUCache[tuple, PeriodTable] = LRUCache(TABLE_CACHE_SIZE)
+
+
+def period_table(
+    cell: Cell, k: int, T_b_s: float, lo: float, hi: float, points: int = TABLE_POINTS
+) -> PeriodTable:
+    """Robot k's :class:`PeriodTable`, built once per process (keyed by the cell object,
+    which the environments share per scenario content, and the table's settings)."""
+    key = (id(cell), k, float(T_b_s), float(lo), float(hi), int(points))
+    table = _TABLES.get(key)
+    if table is None or table._cell_ref is not cell:
+        table = PeriodTable(cell, k, T_b_s, lo, hi, points)
+        table._cell_ref = cell  # the id of a dead cell may come back: check identity
+        _TABLES.put(key, table)
+    return table
+
+
+class CellTables:
+    """The cell's tabulated cycles at one brake delay: every robot's :class:`PeriodTable`
+    over its β range [lo_k, hi], evaluated for a batch of cycles at once."""
+
+    def __init__(self, cell: Cell, T_b_s: float, lo, hi: float, points: int = TABLE_POINTS):
+        lo = np.broadcast_to(np.asarray(lo, dtype=float), (len(cell.robots),))
+        self.cell = cell
+        self.tables = tuple(
+            period_table(cell, k, T_b_s, float(lo[k]), hi, points) for k in range(len(lo))
+        )
+        tm = cell.timing
+        self.nominal_s = tm.t_gc_s + tm.t_t_s  # the cycle time t_gc + t_t [s]
+
+    @property
+    def error_rel(self) -> float:
+        """The largest estimated relative error of the robots' tables."""
+        return max(t.error_rel for t in self.tables)
+
+    def evaluate(self, beta: np.ndarray) -> BatchCycles:
+        """The cycles at ``beta`` (N, n): every robot's columns and timing, and the cycle's
+        lateness as :class:`~energy_sim.cell.cycle.CellCycles` rules it (only a late
+        robot's own longer period counts)."""
+        N, n = beta.shape
+        values = np.empty((N, n, len(COLUMNS)))
+        period = np.empty((N, n))
+        forbidden = np.empty((N, n), dtype=bool)
+        cycles = np.empty((N, n), dtype=np.int64)
+        for k, table in enumerate(self.tables):
+            b = np.ascontiguousarray(beta[:, k])
+            values[:, k] = table.lookup(b)
+            period[:, k], forbidden[:, k], cycles[:, k] = table.timing(b)
+        nominal = self.nominal_s
+        late = forbidden & (period > nominal + CYCLE_LATE_TOL_S)
+        any_late = late.any(axis=1)
+        excess = np.zeros(N)  # on time: exactly 0, never -0.0
+        cycle_time = np.full(N, nominal)
+        if any_late.any():
+            worst = np.where(late, period, -np.inf).max(axis=1)
+            excess = np.where(any_late, worst - nominal, 0.0)
+            cycle_time = np.where(any_late, period.max(axis=1), nominal)
+        return BatchCycles(values, period, forbidden, cycles, late, cycle_time, excess)
+
+
+class BatchCycles(NamedTuple):
+    """N cycles of the cell (n robots): what :meth:`CellTables.evaluate` gives."""
+
+    values: np.ndarray  #: (N, n, C) the :data:`COLUMNS` [J]
+    period_s: np.ndarray  #: (N, n) [s]
+    forbidden: np.ndarray  #: (N, n) the program ends after t_gc
+    brake_cycles: np.ndarray  #: (N, n) int64
+    late: np.ndarray  #: (N, n) the robot's period exceeds the nominal cycle
+    cycle_time_s: np.ndarray  #: (N,) the longest period if late, else the nominal [s]
+    excess_s: np.ndarray  #: (N,) cycle time − nominal (0 on time) [s]
+
+
+__all__ = (
+    "COLUMNS",
+    "TABLE_POINTS",
+    "BatchCycles",
+    "CellTables",
+    "PeriodTable",
+    "Timing",
+    "period_table",
+)

@@ -1,0 +1,458 @@
+"""The batched ``energy_sim/WeldingCell-v0``: N cells stepped as one Gymnasium ``VectorEnv``.
+
+``gymnasium.make_vec("energy_sim/WeldingCell-v0", num_envs=N,
+vectorization_mode="vector_entry_point", evaluation="table")`` returns a
+:class:`WeldingCellVectorEnv`: the N cycles of a step are evaluated together —
+the actions decoded as one (N, n) array, each robot's N periods looked up in its
+period table in one call (:class:`~energy_sim.cell.table.CellTables`), the
+rewards, observations and ``info`` computed as arrays. The numbers are those of
+N single environments made with ``evaluation="table"`` and the same arguments,
+stepped by Gymnasium's ``SyncVectorEnv``, bit for bit: observations, rewards,
+terminations, truncations and every ``info`` entry with its mask (the reward
+parts are multiples of 2⁻³⁶, so a batch's sums equal a single env's exactly,
+:mod:`energy_sim.envs.spaces`).
+
+With ``evaluation="exact"`` (the default, as for the single env) or options a
+period table cannot serve (``variability``, ``brake_delay="action"``,
+``action="per_move"``, ``dynamics="forward"``) the vector env is Gymnasium's
+``SyncVectorEnv`` over N single environments: the same semantics, one exact
+evaluation per environment and robot.
+
+Autoreset is Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an
+episode ends resets that environment (reward 0, not terminated or truncated,
+its action ignored, ``info`` the reset's). Episodes are truncated after
+``max_episode_steps`` (the registration's 600 cycles, passed in by
+``make_vec``). ``info`` follows the vector convention: each key an array over
+the environments with its mask ``_key``. Design notes: docs/envs.md.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from energy_sim.axis.closed_form import motor_peaks_of, move_energies
+from energy_sim.envs.cartesian_axis import CartesianAxisEnv
+from energy_sim.envs.spaces import ActionMap, exact_parts
+from energy_sim.envs.welding_cell import _LEDGER_FIELDS, ROBOT_PARTS, WeldingCellEnv
+from energy_sim.exceptions import ParameterError
+
+#: The info keys a reset gives (a step gives them too).
+RESET_KEYS = ("t_gc_s", "t_t_s", "nominal_cycle_time_s")
+
+
+def make_vector_env(num_envs: int, *, max_episode_steps: int | None = None, **kwargs) -> VectorEnv:
+    """The vector entry point of ``energy_sim/WeldingCell-v0``: a
+    :class:`WeldingCellVectorEnv` with ``evaluation="table"``, else a ``SyncVectorEnv``
+    over single environments (module docstring)."""
+    _check_count("num_envs", num_envs, 1)
+    if max_episode_steps is not None:
+        _check_count("max_episode_steps", max_episode_steps, 1)
+    if kwargs.get("evaluation", "exact") == "table":
+        return WeldingCellVectorEnv(num_envs, max_episode_steps=max_episode_steps, **kwargs)
+    WeldingCellEnv(**kwargs).close()  # the options checked once, before N copies
+    return _sync(WeldingCellEnv, num_envs, max_episode_steps, kwargs)
+
+
+def _decode_batch(amap: ActionMap, actions, stepping: np.ndarray, N: int):
+    """:meth:`~energy_sim.envs.spaces.ActionMap.decode` of a batch (N, A): the same
+    operations element by element, ``clipped`` (N,) per env; the actions of the envs
+    that reset this step are unused and never rejected."""
+    shape = (N, *amap.shape)
+    try:
+        a = np.asarray(actions, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"actions: must be numbers, shape {shape}") from None
+    if a.shape != shape:
+        raise ParameterError(f"actions: shape {a.shape}, expected {shape}")
+    bad = ~((a >= -1.0) & (a <= 1.0))
+    clipped = bad.any(axis=1) & stepping
+    if clipped.any():
+        if amap.invalid == "raise":
+            e, i = (int(v[0]) for v in np.nonzero(bad & stepping[:, None]))
+            raise ParameterError(
+                f"actions[{e}, {i}] ({amap.names[i]}) = {float(a[e, i])!r}: "
+                "must be a number in [-1, 1]"
+            )
+    if bad.any():  # NaN to the upper bound, the rest clipped (unused rows: harmless)
+        a = np.where(np.isnan(a), 1.0, np.clip(a, -1.0, 1.0))
+    u = (a + 1.0) * 0.5
+    x = amap.lo * (1.0 - u) + amap.hi * u
+    return np.minimum(np.maximum(x, amap.lo), amap.hi), clipped
+
+
+def _seeds(seed, N: int) -> list[int | None]:
+    """Each env's seed, as Gymnasium's vector envs give them: None (random), an int s
+    (env i: s + i) or one per env."""
+    if seed is None or isinstance(seed, int | np.integer):
+        return [None if seed is None else int(seed) + i for i in range(N)]
+    seeds = list(seed)
+    if len(seeds) != N:
+        raise ParameterError(f"seed: {len(seeds)} seeds, need one per env ({N})")
+    return seeds
+
+
+def _reset_mask(options: dict | None, N: int, env_name: str) -> np.ndarray:
+    """The envs a reset resets: all, or ``options["reset_mask"]`` (Gymnasium's option)."""
+    mask = np.ones(N, dtype=bool)
+    if not options:
+        return mask
+    options = dict(options)
+    if "reset_mask" in options:
+        mask = np.asarray(options.pop("reset_mask"))
+        if mask.dtype != np.bool_ or mask.shape != (N,) or not mask.any():
+            raise ParameterError(
+                f"options['reset_mask']: must be a bool array of shape ({N},) "
+                "with at least one True"
+            )
+    if options:
+        raise ParameterError(
+            f"options = {options!r}: {env_name} takes no reset options (only 'reset_mask')"
+        )
+    return mask
+
+
+def _sync(env_cls, num_envs: int, max_episode_steps: int | None, kwargs) -> SyncVectorEnv:
+    """Gymnasium's SyncVectorEnv over ``num_envs`` single envs (each in a TimeLimit)."""
+
+    def single() -> gym.Env:
+        env = env_cls(**kwargs)
+        if max_episode_steps is not None:
+            env = gym.wrappers.TimeLimit(env, max_episode_steps)
+        return env
+
+    return SyncVectorEnv([single] * num_envs, autoreset_mode=AutoresetMode.NEXT_STEP)
+
+
+def _check_count(name: str, value, least: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+        raise ParameterError(f"{name} = {value!r}: must be an integer >= {least}")
+    return int(value)
+
+
+class _Episodes(VectorEnv):
+    """What the batched envs share: N episodes with NEXT_STEP autoreset and a step limit."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}  # noqa: RUF012
+
+    def _batch(self, env: gym.Env, num_envs, max_episode_steps) -> None:
+        """Spaces from the single ``env``, the episode counters of ``num_envs`` envs."""
+        self.num_envs = N = _check_count("num_envs", num_envs, 1)
+        if max_episode_steps is not None:
+            max_episode_steps = _check_count("max_episode_steps", max_episode_steps, 1)
+        self.max_episode_steps = max_episode_steps
+        self.env = env
+        self.autoreset_mode = AutoresetMode.NEXT_STEP
+        self.render_mode = None
+        self.single_action_space = env.action_space
+        self.single_observation_space = env.observation_space
+        self.action_space = batch_space(env.action_space, N)
+        self.observation_space = batch_space(env.observation_space, N)
+        self._elapsed = np.zeros(N, dtype=np.int64)
+        self._autoreset = np.zeros(N, dtype=bool)
+
+    def _episodes(self, resetting, reward, violation) -> tuple[np.ndarray, np.ndarray]:
+        """(terminated, truncated) of a step; the envs that reset in it get reward 0 and
+        end nothing (``reward`` is changed in place), the others count a step."""
+        terminated = violation & self.env.terminate_on_violation
+        self._elapsed[~resetting] += 1
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        if self.max_episode_steps is not None:
+            truncated = self._elapsed >= self.max_episode_steps
+        reward[resetting] = 0.0
+        terminated[resetting] = False
+        truncated[resetting] = False
+        self._autoreset = terminated | truncated
+        return terminated, truncated
+
+    def close_extras(self, **kwargs) -> None:
+        self.env.close()
+
+
+class WeldingCellVectorEnv(_Episodes):
+    """N welding cells, one production cycle each per step, evaluated as arrays.
+
+    Takes :class:`~energy_sim.envs.welding_cell.WeldingCellEnv`'s arguments
+    (``evaluation`` must be ``"table"``) plus ``num_envs`` and
+    ``max_episode_steps`` (None: never truncated). Spaces: ``single_action_space``
+    and ``single_observation_space`` are the single env's, ``action_space``
+    (N, A) and ``observation_space`` (N, n, 7) their batches. With no
+    variability the cells draw nothing at random: ``reset(seed=...)`` seeds
+    ``np_random`` (as Gymnasium's vector envs do) and changes no number.
+    ``reset(options={"reset_mask": mask})`` resets the masked environments only.
+    """
+
+    def __init__(self, num_envs: int, *, max_episode_steps: int | None = None, **kwargs) -> None:
+        kwargs.setdefault("evaluation", "table")
+        if kwargs["evaluation"] != "table":
+            raise ParameterError(
+                f"evaluation = {kwargs['evaluation']!r}: WeldingCellVectorEnv evaluates "
+                "period tables ('table'); make_vector_env gives a SyncVectorEnv for 'exact'"
+            )
+        env = WeldingCellEnv(**kwargs)  # the template: spaces, maps, tables
+        env.reset()
+        self._batch(env, num_envs, max_episode_steps)
+        self.n_robots = n = env.n_robots
+        self._tables = env._tables
+        self._map = env._actions  # its lo holds each robot's β_min of the cell (on time)
+        self._T_b = np.full((self.num_envs, n), float(env.brake_delay))
+        self._feasible_base = env._reference_ok & env._supply_ok
+        self._beta_floor = env._scale_lo - 1e-12
+        self._penalty_rate = env.late_penalty_kJ_per_s
+        self._timing_obs = env._timing_obs.copy()  # (n, 6): the cell's timing
+        self._high = env._obs_high
+        tm = env.cell.timing
+        self._reset_values = (tm.t_gc_s, tm.t_t_s, tm.t_gc_s + tm.t_t_s)
+        N = self.num_envs
+        self._last_kJ = np.zeros((N, n))
+
+    # --- Gymnasium API ----------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        N = self.num_envs
+        super().reset(seed=_seeds(seed, N)[0])
+        mask = _reset_mask(options, N, "WeldingCell-v0")
+        self._last_kJ[mask] = 0.0
+        self._elapsed[mask] = 0
+        self._autoreset[mask] = False
+        info = self._reset_info(mask)
+        return self._observe(), info
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        N, n = self.num_envs, self.n_robots
+        resetting = self._autoreset.copy()  # NEXT_STEP: these reset now, their actions unused
+        stepping = ~resetting
+        x, clipped = _decode_batch(self._map, actions, stepping, N)
+        beta = x[:, :n]
+        c = self._tables.evaluate(beta)
+        values = c.values
+        parts = exact_parts(values[:, :, : len(ROBOT_PARTS)] / -1000.0)  # (N, n, 4) kJ
+        penalty = np.zeros(N)
+        if self._penalty_rate != 0.0:
+            late_ones = c.excess_s != 0.0
+            penalty = np.where(late_ones, exact_parts(-self._penalty_rate * c.excess_s) + 0.0, 0.0)
+        energy = -parts.sum(axis=2)  # (N, n) exact (multiples of 2^-36)
+        reward = parts.sum(axis=(1, 2)) + penalty
+        violation = c.late.any(axis=1)
+        terminated, truncated = self._episodes(resetting, reward, violation)
+        self._last_kJ = np.where(stepping[:, None], energy, 0.0)  # reset: 0
+        self._elapsed[resetting] = 0
+        info = self._step_info(stepping, x, clipped, parts, penalty, energy, values, c)
+        return self._observe(), reward, terminated, truncated, info
+
+    # --- internals --------------------------------------------------------------------
+
+    def _observe(self) -> np.ndarray:
+        N, n = self.num_envs, self.n_robots
+        obs = np.empty((N, n, self._timing_obs.shape[1] + 1))
+        obs[:, :, :-1] = self._timing_obs
+        obs[:, :, -1] = self._last_kJ
+        obs = obs.astype(np.float32)
+        return np.minimum(obs, self._high, out=obs)
+
+    def _reset_info(self, mask: np.ndarray) -> dict[str, Any]:
+        info: dict[str, Any] = {}
+        for key, value in zip(RESET_KEYS, self._reset_values, strict=True):
+            info[key] = np.where(mask, value, 0.0)
+            info[f"_{key}"] = mask.copy()
+        return info
+
+    def _step_info(self, stepping, x, clipped, parts, penalty, energy, values, c) -> dict:
+        """The step's ``info`` as Gymnasium's vector envs build it: every key of a single
+        env's step info, an array over the envs, masked to the stepping ones (the
+        resetting envs hold zeros there, and the reset's keys)."""
+        if not stepping.any():  # every env resets: the reset's keys only
+            return self._reset_info(np.ones(self.num_envs, dtype=bool))
+        n = self.n_robots
+        s2 = stepping[:, None]
+        rows = {
+            "beta": x[:, :n],
+            "T_b_s": self._T_b,
+            "action_clipped": clipped,
+            "energy_kJ": energy,
+            "cell_energy_kJ": energy.sum(axis=1),
+            "period_s": c.period_s,
+            "late": c.late,
+            "brake_cycles": c.brake_cycles,
+            "cycle_time_s": c.cycle_time_s,
+            "nominal_cycle_time_s": np.full(self.num_envs, self._tables.nominal_s),
+            "cycle_time_excess_s": c.excess_s,
+            "cycle_time_violation": c.late.any(axis=1),
+            "t_gc_s": np.full(self.num_envs, self._reset_values[0]),
+            "t_t_s": np.full(self.num_envs, self._reset_values[1]),
+            "feasible": self._feasible_base & (x[:, :n] >= self._beta_floor),
+        }
+        info: dict[str, Any] = {}
+        for key, value in rows.items():
+            if key in RESET_KEYS:  # a reset gives the same numbers: every env has them
+                info[key], info[f"_{key}"] = value.copy(), np.ones(self.num_envs, dtype=bool)
+            else:
+                info[key] = np.where(s2 if value.ndim == 2 else stepping, value, 0)
+                info[key] = info[key].astype(value.dtype, copy=False)
+                info[f"_{key}"] = stepping.copy()
+        part_info: dict[str, Any] = {}
+        for j, name in enumerate(ROBOT_PARTS):
+            part_info[name] = np.where(s2, parts[:, :, j], 0.0)
+            part_info[f"_{name}"] = stepping.copy()
+        part_info["late_penalty"] = np.where(stepping, penalty, 0.0)
+        part_info["_late_penalty"] = stepping.copy()
+        info["reward_parts_kJ"], info["_reward_parts_kJ"] = part_info, stepping.copy()
+        ledger: dict[str, Any] = {}
+        for j, name in enumerate(_LEDGER_FIELDS):
+            ledger[name] = np.where(s2, values[:, :, len(ROBOT_PARTS) + j], 0.0)
+            ledger[f"_{name}"] = stepping.copy()
+        info["ledger_J"], info["_ledger_J"] = ledger, stepping.copy()
+        return info
+
+
+# --- the Cartesian axis --------------------------------------------------------------
+
+
+def make_axis_vector_env(
+    num_envs: int, *, max_episode_steps: int | None = None, **kwargs
+) -> VectorEnv:
+    """The vector entry point of ``energy_sim/CartesianAxis-v0``: a
+    :class:`CartesianAxisVectorEnv` with the closed-form energy, else (the MuJoCo
+    simulation per move) a ``SyncVectorEnv`` over single environments."""
+    _check_count("num_envs", num_envs, 1)
+    if max_episode_steps is not None:
+        _check_count("max_episode_steps", max_episode_steps, 1)
+    probe = CartesianAxisEnv(**kwargs)  # the options checked once
+    if probe.energy_model == "closed_form":
+        return CartesianAxisVectorEnv(num_envs, max_episode_steps=max_episode_steps, **kwargs)
+    return _sync(CartesianAxisEnv, num_envs, max_episode_steps, kwargs)
+
+
+class CartesianAxisVectorEnv(_Episodes):
+    """N Carabin axes, one round trip each per step, the closed form (7)/(8) over arrays.
+
+    Takes :class:`~energy_sim.envs.cartesian_axis.CartesianAxisEnv`'s arguments
+    (with ``energy_model="closed_form"``) plus ``num_envs`` and
+    ``max_episode_steps``. Each environment draws its path lengths from its own
+    generator, seeded as Gymnasium's vector envs seed their copies
+    (``reset(seed=s)``: environment i gets s + i), so the numbers equal N single
+    environments' in a ``SyncVectorEnv`` bit for bit (NEXT_STEP autoreset).
+    """
+
+    def __init__(self, num_envs: int, *, max_episode_steps: int | None = None, **kwargs) -> None:
+        env = CartesianAxisEnv(**kwargs)
+        if env.energy_model != "closed_form":
+            raise ParameterError(
+                f"energy_model = {env.energy_model!r}: CartesianAxisVectorEnv evaluates the "
+                "closed form; make_axis_vector_env gives a SyncVectorEnv for the simulation"
+            )
+        self._batch(env, num_envs, max_episode_steps)
+        self._map = env._actions
+        N = self.num_envs
+        self._gens: list[np.random.Generator | None] = [None] * N
+        self._L = np.full(N, math.nan)
+        self._last_J = np.zeros(N)
+        self._ready = False
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        N = self.num_envs
+        seeds = _seeds(seed, N)
+        super().reset(seed=seeds[0])
+        mask = _reset_mask(options, N, "CartesianAxis-v0")
+        for i in np.flatnonzero(mask).tolist():
+            if seeds[i] is not None or self._gens[i] is None:
+                self._gens[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        self._ready = True
+        self._restart(mask)
+        return self._observe(), {"L_m": np.where(mask, self._L, 0.0), "_L_m": mask.copy()}
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        if not self._ready:
+            raise gym.error.ResetNeeded("call reset() first")
+        env, N = self.env, self.num_envs
+        resetting = self._autoreset.copy()
+        stepping = ~resetting
+        x, clipped = _decode_batch(self._map, actions, stepping, N)
+        T, r, L = x[:, 0], x[:, 1], self._L
+        p, kind = env.params, env.profile
+        t1 = r * T
+        out_J = move_energies(kind, p, 1, L, T, t1, t1)
+        back_J = move_energies(kind, p, -1, L, T, t1, t1)
+        trip = 2.0 * T
+        bound = env.max_round_trip_s
+        excess = np.zeros(N)
+        if bound is not None:
+            excess = np.where(trip > bound * (1 + 1e-12), trip - bound, 0.0)
+        parts = exact_parts(np.stack([-out_J, -back_J, -env.late_penalty_J_per_s * excess], 1))
+        parts = parts + 0.0
+        reward = parts.sum(axis=1)
+        v0 = 2.0 * L / (2.0 * T - t1 - t1)  # PtpProfile.v0
+        w_out, tau_out = motor_peaks_of(kind, p, 1, v0, t1, t1)
+        w_back, tau_back = motor_peaks_of(kind, p, -1, v0, t1, t1)
+        rpm = np.maximum(w_out, w_back) * 60.0 / (2.0 * math.pi)
+        tau = np.maximum(tau_out, tau_back)
+        energy = -(parts[:, 0] + parts[:, 1])
+        violation = excess > 0.0
+        terminated, truncated = self._episodes(resetting, reward, violation)
+        self._last_J = np.where(stepping, energy, 0.0)
+        L_used = L.copy()
+        self._draw(stepping)  # the next round trip's length
+        self._restart(resetting)
+        info: dict[str, Any] = {
+            "L_m": np.where(stepping, L_used, self._L),
+            "_L_m": np.ones(N, bool),
+        }
+        if stepping.any():
+            rows = {
+                "T_s": T,
+                "t1_over_T": r,
+                "action_clipped": clipped,
+                "energy_J": energy,
+                "round_trip_time_s": trip,
+                "cycle_time_excess_s": excess,
+                "cycle_time_violation": violation,
+                "peak_motor_speed_rpm": rpm,
+                "peak_motor_torque_Nm": tau,
+                "within_motor_limits": (rpm <= p.max_motor_speed_rpm)
+                & (tau <= p.max_motor_torque_Nm),
+            }
+            for key, value in rows.items():
+                info[key] = np.where(stepping, value, 0).astype(value.dtype, copy=False)
+                info[f"_{key}"] = stepping.copy()
+            info["reward_parts_J"] = {}
+            for j, name in enumerate(("out", "back", "late_penalty")):
+                info["reward_parts_J"][name] = np.where(stepping, parts[:, j], 0.0)
+                info["reward_parts_J"][f"_{name}"] = stepping.copy()
+            info["_reward_parts_J"] = stepping.copy()
+        return self._observe(), reward, terminated, truncated, info
+
+    def _restart(self, mask: np.ndarray) -> None:
+        """A reset of the masked envs: a new path length, no last energy, no steps."""
+        self._draw(mask)
+        self._last_J[mask] = 0.0
+        self._elapsed[mask] = 0
+        self._autoreset[mask] = False
+
+    def _draw(self, mask: np.ndarray) -> None:
+        """The masked envs' next path lengths, each from its own generator."""
+        rng = self.env.path_length_range_m
+        if rng is None:
+            self._L[mask] = float(self.env.setup.L_m)
+            return
+        for i in np.flatnonzero(mask).tolist():
+            gen = self._gens[i]
+            if gen is None:  # never seeded: Gymnasium's own unseeded generator
+                gen = self._gens[i] = gym.utils.seeding.np_random(None)[0]
+            self._L[i] = float(gen.uniform(*rng))
+
+    def _observe(self) -> np.ndarray:
+        N = self.num_envs
+        obs = np.empty((N, 3), dtype=np.float32)
+        obs[:, 0] = self._L
+        obs[:, 1] = self.env._bound_obs
+        obs[:, 2] = self._last_J
+        return np.minimum(np.maximum(obs, 0.0), self.env._obs_high)
