@@ -205,9 +205,55 @@ def test_invalid_batched_actions_and_arguments_are_named():
         strict.close()
     with pytest.raises(ParameterError, match="num_envs = 0: must be an integer >= 1"):
         make_vector_env(0)
-    with pytest.raises(ParameterError, match="must be a bool array of shape"):
-        env = WeldingCellVectorEnv(2)
+    env = WeldingCellVectorEnv(2)
+    with pytest.raises(gym.error.ResetNeeded, match="call reset"):
+        env.step(np.zeros((2, 4)))  # as a single env: no step before a reset
+    with pytest.raises(ParameterError, match=r"must be a numpy bool array of shape \(2,\)"):
         env.reset(options={"reset_mask": np.array([1, 0])})
+    with pytest.raises(ParameterError, match="got a list"):
+        env.reset(options={"reset_mask": [True, False]})
+    with pytest.raises(ParameterError, match="options = \\[1\\]: must be a dict or None"):
+        env.reset(options=[1])
+    with pytest.raises(ParameterError, match=r"seed\[1\] = 2.5: must be an integer or None"):
+        env.reset(seed=[1, 2.5])
+    with pytest.raises(ParameterError, match=r"seed = 1\.5: must be None, an integer or a list"):
+        env.reset(seed=1.5)
+    env.reset(seed=0, options={"reset_mask": np.array([True, False])})
+    with pytest.raises(gym.error.ResetNeeded, match=r"envs \[1\] never reset"):
+        env.step(np.zeros((2, 4)))  # a partial first reset leaves env 1 unstarted
+    with pytest.raises(ParameterError, match=r"max_episode_steps = 0: must be an integer >= 1, -1"):
+        WeldingCellVectorEnv(2, max_episode_steps=0)
+
+
+def test_episode_limits_read_as_gymnasium_make_reads_them():
+    """None: the registration's limit; -1: none (as gym.make's TimeLimit)."""
+    assert WeldingCellVectorEnv(1).max_episode_steps == 600
+    assert WeldingCellVectorEnv(1, max_episode_steps=-1).max_episode_steps is None
+    axis = make_vec(CARTESIAN_AXIS_ID, 1, max_episode_steps=None)
+    reference = sync_vec(CARTESIAN_AXIS_ID, 1, max_episode_steps=None)
+    axis.reset(seed=0)
+    reference.reset(seed=0)
+    for _ in range(100):
+        out, ref = axis.step(np.zeros((1, 2))), reference.step(np.zeros((1, 2)))
+    assert out[3].tolist() == ref[3].tolist() == [True]  # both truncated at 100
+    unlimited = make_vec(CARTESIAN_AXIS_ID, 1, max_episode_steps=-1)
+    unlimited.reset(seed=0)
+    assert not any(unlimited.step(np.zeros((1, 2)))[3][0] for _ in range(150))
+
+
+def test_a_path_length_outside_the_profile_limits_is_refused_as_by_the_single_env():
+    from energy_sim.exceptions import TrajectoryError
+
+    kwargs = {"path_length_range_m": (1e-12, 1.01e-9)}  # draws below the 1e-9 m floor
+    single = gym.make(CARTESIAN_AXIS_ID, **kwargs)
+    single.reset(seed=0)
+    with pytest.raises(TrajectoryError) as expected:
+        single.step(np.zeros(2))
+    batch = make_vec(CARTESIAN_AXIS_ID, 2, **kwargs)
+    batch.reset(seed=0)
+    with pytest.raises(TrajectoryError, match="L_m = ") as got:
+        batch.step(np.zeros((2, 2)))
+    assert str(got.value).split("=")[0] == str(expected.value).split("=")[0]
 
 
 @pytest.mark.parametrize(

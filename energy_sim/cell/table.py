@@ -6,18 +6,20 @@ over the move home's samples. A learner that evaluates thousands of cycles per
 second at one cell timing and one brake delay needs E_k(β) many times over the
 same curve: :class:`PeriodTable` evaluates it once on a grid and interpolates.
 
-**The table.** :data:`TABLE_POINTS` knots uniform in β over the robot's action
-range [lo, hi], each an exact period: its energy by phase
-(:class:`~energy_sim.cell.period.PeriodParts`, Meike (42)) and by destination
-(:class:`~energy_sim.drive.ledger.EnergyLedger`, Meike (12)-(34)), the
-:data:`COLUMNS`. Between knots every column is interpolated linearly in β, so
-the parts still sum to the interpolated energy and the ledger still closes
-(each is linear in the knots' values, which close). Where the energy jumps
-(a brake chopper episode more or less on the DC bus, or the brakes at home
-closing or not: both change the energy by a finite step at one β), the jump is
-located by bisection to :data:`JUMP_ATOL` in β and both sides become knots, as
-the planner does (:mod:`energy_sim.period.planner`): the table is then linear
-on each side and exact at the edges.
+**The table.** :data:`TABLE_POINTS` knots geometric in β over the robot's action
+range [lo, hi] (denser at low β, where E(β) bends most), each an exact period:
+its energy by phase (:class:`~energy_sim.cell.period.PeriodParts`, Meike (42))
+and by destination (:class:`~energy_sim.drive.ledger.EnergyLedger`, Meike
+(12)-(34)), the :data:`COLUMNS`. Between knots every column is interpolated
+linearly in 1/β — the move home's duration t_h/β (47), and so its holding
+energy, is linear in 1/β — so the parts still sum to the interpolated energy
+and the ledger still closes (each is linear in the knots' values, which close).
+Where the energy or one of its columns jumps (a brake chopper episode more or
+less on the DC bus, the brakes at home closing or not: a finite step at one β)
+or the timing switches (the forbidden zone's edge, a brake closing), both sides
+are located by bisection to :data:`JUMP_ATOL` in β and become knots, as the
+planner does (:mod:`energy_sim.period.planner`): the table is then linear on
+each side and exact at the edges.
 
 **The timing is not tabulated.** The period, the late flag and the brake
 cycles of a β are computed from the program's segment durations in the period
@@ -28,9 +30,13 @@ exact evaluation's to the last bit.
 **Its error.** Linear interpolation of a smooth curve errs by h²/8·|E''|; the
 table estimates its own error from its knots (the table of every other knot,
 evaluated at the knots left out, errs ~4× more than the full table) and keeps
-it in :attr:`PeriodTable.error_rel`. On the bundled welding cell (4097 knots,
-T_b = 5 s, the on-time ranges) the measured largest relative error of the
-energy against the exact evaluation is ~1.5e-7 (docs/envs.md).
+it in :attr:`PeriodTable.error_rel` — an estimate, not a bound (measured up to
+2.5× below the error). On the bundled welding cell the largest relative error
+of a period's energy against the exact evaluation is 1.4e-8 (T_b = 5 s, on time)
+to 6.3e-8 (T_b = 1 s, β from 0.02). The split of the energy by phase and by
+destination is coarser: the sample at a phase boundary moves between phases as
+β changes (a saw-tooth the total does not see), so a part errs by up to ~2e-5 of
+the robot's energy (~1 J of 65 kJ; docs/envs.md).
 """
 
 from __future__ import annotations
@@ -49,7 +55,8 @@ from energy_sim.exceptions import ParameterError
 from energy_sim.period.kernel import LATE_TOL_S
 from energy_sim.period.reference import MOVE
 
-#: Knots of a table over the robot's β range (2^12 + 1: the step of [0.02, 1] is 2.4e-4).
+#: Knots of a table over the robot's β range (2^12 + 1, geometric: over [0.02, 1] the
+#: step is 0.096 % of β, 1.9e-5 at β = 0.02 and 9.5e-4 at β = 1).
 TABLE_POINTS = 4097
 #: A knot-to-knot change that departs from both neighbours' by more than this times
 #: the larger of them (plus :data:`JUMP_REL` of the energy) is a jump, located by
@@ -74,18 +81,21 @@ def _row(p: PeriodEnergy) -> list[float]:
     return [*p.parts, *dataclasses.astuple(p.ledger)]
 
 
-def _jumps(E: np.ndarray) -> np.ndarray:
+def _jumps(E: np.ndarray, floor: np.ndarray | float | None = None) -> np.ndarray:
     """The cells of ``E`` (knot j to j + 1) where it jumps: the cell's change departs from
     each neighbour's change by more than :data:`JUMP_FACTOR` times the larger of the
-    neighbours' changes (plus :data:`JUMP_REL` of the energy). A smooth curve changes
-    like its neighbours to O(h²); a kink — even a V — by at most twice its neighbours'
-    change; a cell beside a jump changes like its other neighbour: none is a jump."""
+    neighbours' changes (plus ``floor``, default :data:`JUMP_REL` of ``E``). A smooth
+    curve changes like its neighbours to O(h²); a kink — even a V — by at most twice its
+    neighbours' change; a cell beside a jump changes like its other neighbour: none is
+    a jump."""
     d = np.diff(E)
     if len(d) < 2:
         return np.empty(0, dtype=int)
+    if floor is None:
+        floor = JUMP_REL * np.abs(E[:-1])
     left = np.concatenate([d[1:2], d[:-1]])  # the first and last cells: one neighbour
     right = np.concatenate([d[1:], d[-2:-1]])
-    size = JUMP_FACTOR * np.maximum(np.abs(left), np.abs(right)) + JUMP_REL * np.abs(E[:-1])
+    size = JUMP_FACTOR * np.maximum(np.abs(left), np.abs(right)) + floor
     return np.flatnonzero((np.abs(d - left) > size) & (np.abs(d - right) > size))
 
 
@@ -148,19 +158,28 @@ class PeriodTable:
         rows = [_row(self._energy(b)) for b in betas[:-1].tolist()] + [_row(top)]
         values = np.array(rows)
         E = values[:, :N_PARTS].sum(axis=1)
-        jumps = _jumps(E)
+        # jumps of the energy, and of any column alone (energy moving between phases or
+        # destinations at one β cancels in the sum): the column that jumps most decides
+        scale = JUMP_REL * np.abs(E[:-1])
+        columns = np.column_stack([E, values])
+        steps = np.zeros((len(E) - 1, columns.shape[1]))
+        for c in range(columns.shape[1]):
+            cells = _jumps(columns[:, c], scale)
+            steps[cells, c] = np.abs(np.diff(columns[:, c]))[cells]
+        jumps = np.flatnonzero(steps.max(axis=1) > 0.0)
         self.unresolved_jumps = max(0, len(jumps) - MAX_JUMPS)
         xs, ys, edges = [betas], [values], []
         for j in jumps[:MAX_JUMPS].tolist():
+            c = int(np.argmax(steps[j]))  # 0: the energy, else column c - 1
             a, b = float(betas[j]), float(betas[j + 1])
-            Ea, Eb = float(E[j]), float(E[j + 1])
-            mid = 0.5 * (Ea + Eb)
-            lower = Ea < mid
+            mid = 0.5 * (columns[j, c] + columns[j + 1, c])
+            lower = columns[j, c] < mid
             pa = pb = None
             while b - a > JUMP_ATOL:
                 x = 0.5 * (a + b)
                 p = self._energy(x)
-                if (p.E_J < mid) == lower:
+                v = p.E_J if c == 0 else _row(p)[c - 1]
+                if (v < mid) == lower:
                     a, pa = x, p
                 else:
                     b, pb = x, p

@@ -37,6 +37,8 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from energy_sim.axis.closed_form import motor_peaks_of, move_energies
+from energy_sim.axis.profiles import PtpProfile
+from energy_sim.envs import AXIS_MAX_EPISODE_STEPS, CELL_MAX_EPISODE_STEPS
 from energy_sim.envs.cartesian_axis import CartesianAxisEnv
 from energy_sim.envs.spaces import ActionMap, exact_parts
 from energy_sim.envs.welding_cell import _LEDGER_FIELDS, ROBOT_PARTS, WeldingCellEnv
@@ -49,14 +51,29 @@ RESET_KEYS = ("t_gc_s", "t_t_s", "nominal_cycle_time_s")
 def make_vector_env(num_envs: int, *, max_episode_steps: int | None = None, **kwargs) -> VectorEnv:
     """The vector entry point of ``energy_sim/WeldingCell-v0``: a
     :class:`WeldingCellVectorEnv` with ``evaluation="table"``, else a ``SyncVectorEnv``
-    over single environments (module docstring)."""
+    over single environments (module docstring). ``max_episode_steps`` as
+    ``gymnasium.make`` takes it: None the registration's, -1 no limit."""
     _check_count("num_envs", num_envs, 1)
-    if max_episode_steps is not None:
-        _check_count("max_episode_steps", max_episode_steps, 1)
+    limit = episode_limit(max_episode_steps, CELL_MAX_EPISODE_STEPS)
     if kwargs.get("evaluation", "exact") == "table":
         return WeldingCellVectorEnv(num_envs, max_episode_steps=max_episode_steps, **kwargs)
     WeldingCellEnv(**kwargs).close()  # the options checked once, before N copies
-    return _sync(WeldingCellEnv, num_envs, max_episode_steps, kwargs)
+    return _sync(WeldingCellEnv, num_envs, limit, kwargs)
+
+
+def episode_limit(value, default: int) -> int | None:
+    """``max_episode_steps`` as ``gymnasium.make`` reads it: None gives the
+    registration's ``default``, -1 no limit (returned as None), else an integer >= 1."""
+    if value is None:
+        return default
+    if not isinstance(value, bool) and isinstance(value, int | np.integer) and value == -1:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ParameterError(
+            f"max_episode_steps = {value!r}: must be an integer >= 1, -1 (no limit) or None "
+            f"(the registration's {default})"
+        )
+    return int(value)
 
 
 def _decode_batch(amap: ActionMap, actions, stepping: np.ndarray, N: int):
@@ -88,27 +105,50 @@ def _decode_batch(amap: ActionMap, actions, stepping: np.ndarray, N: int):
 
 def _seeds(seed, N: int) -> list[int | None]:
     """Each env's seed, as Gymnasium's vector envs give them: None (random), an int s
-    (env i: s + i) or one per env."""
-    if seed is None or isinstance(seed, int | np.integer):
+    (env i: s + i) or a list of one int or None per env."""
+
+    def is_int(x) -> bool:
+        return not isinstance(x, bool) and isinstance(x, int | np.integer)
+
+    if seed is None or is_int(seed):
         return [None if seed is None else int(seed) + i for i in range(N)]
-    seeds = list(seed)
-    if len(seeds) != N:
-        raise ParameterError(f"seed: {len(seeds)} seeds, need one per env ({N})")
-    return seeds
+    if not isinstance(seed, list | tuple):
+        raise ParameterError(
+            f"seed = {seed!r}: must be None, an integer or a list of {N} integers or None"
+        )
+    if len(seed) != N:
+        raise ParameterError(f"seed: {len(seed)} seeds, need one per env ({N})")
+    for i, x in enumerate(seed):
+        if x is not None and not is_int(x):
+            raise ParameterError(f"seed[{i}] = {x!r}: must be an integer or None")
+    return [None if x is None else int(x) for x in seed]
 
 
 def _reset_mask(options: dict | None, N: int, env_name: str) -> np.ndarray:
     """The envs a reset resets: all, or ``options["reset_mask"]`` (Gymnasium's option)."""
     mask = np.ones(N, dtype=bool)
-    if not options:
+    if options is None:
         return mask
+    if not isinstance(options, dict):
+        raise ParameterError(f"options = {options!r}: must be a dict or None")
     options = dict(options)
     if "reset_mask" in options:
-        mask = np.asarray(options.pop("reset_mask"))
-        if mask.dtype != np.bool_ or mask.shape != (N,) or not mask.any():
+        mask = options.pop("reset_mask")
+        got = (
+            f"a {type(mask).__name__}"
+            if not isinstance(mask, np.ndarray)
+            else f"dtype {mask.dtype}, shape {mask.shape}"
+        )
+        if (
+            not isinstance(mask, np.ndarray)
+            or mask.dtype != np.bool_
+            or mask.shape != (N,)
+            or not mask.any()
+        ):
             raise ParameterError(
-                f"options['reset_mask']: must be a bool array of shape ({N},) "
-                "with at least one True"
+                f"options['reset_mask']: must be a numpy bool array of shape ({N},) with at "
+                f"least one True; got {got}"
+                + (" with no True" if isinstance(mask, np.ndarray) and mask.shape == (N,) else "")
             )
     if options:
         raise ParameterError(
@@ -140,12 +180,11 @@ class _Episodes(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}  # noqa: RUF012
 
-    def _batch(self, env: gym.Env, num_envs, max_episode_steps) -> None:
-        """Spaces from the single ``env``, the episode counters of ``num_envs`` envs."""
+    def _batch(self, env: gym.Env, num_envs, max_episode_steps, default: int) -> None:
+        """Spaces from the single ``env``, the episode counters of ``num_envs`` envs
+        (``max_episode_steps``: None the registration's ``default``, -1 no limit)."""
         self.num_envs = N = _check_count("num_envs", num_envs, 1)
-        if max_episode_steps is not None:
-            max_episode_steps = _check_count("max_episode_steps", max_episode_steps, 1)
-        self.max_episode_steps = max_episode_steps
+        self.max_episode_steps = episode_limit(max_episode_steps, default)
         self.env = env
         self.autoreset_mode = AutoresetMode.NEXT_STEP
         self.render_mode = None
@@ -155,6 +194,18 @@ class _Episodes(VectorEnv):
         self.observation_space = batch_space(env.observation_space, N)
         self._elapsed = np.zeros(N, dtype=np.int64)
         self._autoreset = np.zeros(N, dtype=bool)
+        self._started = np.zeros(N, dtype=bool)  # reset at least once
+
+    def _begin(self, mask: np.ndarray) -> None:
+        """A reset of the masked envs: their episodes start."""
+        self._started |= mask
+        self._elapsed[mask] = 0
+        self._autoreset[mask] = False
+
+    def _check_started(self) -> None:
+        if not self._started.all():
+            never = np.flatnonzero(~self._started).tolist()
+            raise gym.error.ResetNeeded(f"call reset() first (envs {never[:8]} never reset)")
 
     def _episodes(self, resetting, reward, violation) -> tuple[np.ndarray, np.ndarray]:
         """(terminated, truncated) of a step; the envs that reset in it get reward 0 and
@@ -179,7 +230,8 @@ class WeldingCellVectorEnv(_Episodes):
 
     Takes :class:`~energy_sim.envs.welding_cell.WeldingCellEnv`'s arguments
     (``evaluation`` must be ``"table"``) plus ``num_envs`` and
-    ``max_episode_steps`` (None: never truncated). Spaces: ``single_action_space``
+    ``max_episode_steps`` (as ``gymnasium.make`` reads it: None the registration's
+    600, -1 never truncated). Spaces: ``single_action_space``
     and ``single_observation_space`` are the single env's, ``action_space``
     (N, A) and ``observation_space`` (N, n, 7) their batches. With no
     variability the cells draw nothing at random: ``reset(seed=...)`` seeds
@@ -196,7 +248,7 @@ class WeldingCellVectorEnv(_Episodes):
             )
         env = WeldingCellEnv(**kwargs)  # the template: spaces, maps, tables
         env.reset()
-        self._batch(env, num_envs, max_episode_steps)
+        self._batch(env, num_envs, max_episode_steps, CELL_MAX_EPISODE_STEPS)
         self.n_robots = n = env.n_robots
         self._tables = env._tables
         self._map = env._actions  # its lo holds each robot's β_min of the cell (on time)
@@ -220,12 +272,12 @@ class WeldingCellVectorEnv(_Episodes):
         super().reset(seed=_seeds(seed, N)[0])
         mask = _reset_mask(options, N, "WeldingCell-v0")
         self._last_kJ[mask] = 0.0
-        self._elapsed[mask] = 0
-        self._autoreset[mask] = False
+        self._begin(mask)
         info = self._reset_info(mask)
         return self._observe(), info
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        self._check_started()
         N, n = self.num_envs, self.n_robots
         resetting = self._autoreset.copy()  # NEXT_STEP: these reset now, their actions unused
         stepping = ~resetting
@@ -322,12 +374,11 @@ def make_axis_vector_env(
     :class:`CartesianAxisVectorEnv` with the closed-form energy, else (the MuJoCo
     simulation per move) a ``SyncVectorEnv`` over single environments."""
     _check_count("num_envs", num_envs, 1)
-    if max_episode_steps is not None:
-        _check_count("max_episode_steps", max_episode_steps, 1)
+    limit = episode_limit(max_episode_steps, AXIS_MAX_EPISODE_STEPS)
     probe = CartesianAxisEnv(**kwargs)  # the options checked once
     if probe.energy_model == "closed_form":
         return CartesianAxisVectorEnv(num_envs, max_episode_steps=max_episode_steps, **kwargs)
-    return _sync(CartesianAxisEnv, num_envs, max_episode_steps, kwargs)
+    return _sync(CartesianAxisEnv, num_envs, limit, kwargs)
 
 
 class CartesianAxisVectorEnv(_Episodes):
@@ -348,13 +399,12 @@ class CartesianAxisVectorEnv(_Episodes):
                 f"energy_model = {env.energy_model!r}: CartesianAxisVectorEnv evaluates the "
                 "closed form; make_axis_vector_env gives a SyncVectorEnv for the simulation"
             )
-        self._batch(env, num_envs, max_episode_steps)
+        self._batch(env, num_envs, max_episode_steps, AXIS_MAX_EPISODE_STEPS)
         self._map = env._actions
         N = self.num_envs
         self._gens: list[np.random.Generator | None] = [None] * N
         self._L = np.full(N, math.nan)
         self._last_J = np.zeros(N)
-        self._ready = False
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -366,18 +416,23 @@ class CartesianAxisVectorEnv(_Episodes):
         for i in np.flatnonzero(mask).tolist():
             if seeds[i] is not None or self._gens[i] is None:
                 self._gens[i] = gym.utils.seeding.np_random(seeds[i])[0]
-        self._ready = True
         self._restart(mask)
         return self._observe(), {"L_m": np.where(mask, self._L, 0.0), "_L_m": mask.copy()}
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        if not self._ready:
-            raise gym.error.ResetNeeded("call reset() first")
+        self._check_started()
         env, N = self.env, self.num_envs
         resetting = self._autoreset.copy()
         stepping = ~resetting
         x, clipped = _decode_batch(self._map, actions, stepping, N)
         T, r, L = x[:, 0], x[:, 1], self._L
+        lo, hi = PtpProfile.LIMITS["L_m"].low, PtpProfile.LIMITS["L_m"].high
+        bad = stepping & ~((L >= lo) & (L <= hi))
+        if bad.any():  # the single env's profile check, with its message
+            i = int(np.flatnonzero(bad)[0])
+            PtpProfile(
+                env.profile, float(L[i]), float(T[i]), float(r[i] * T[i]), float(r[i] * T[i])
+            )
         p, kind = env.params, env.profile
         t1 = r * T
         out_J = move_energies(kind, p, 1, L, T, t1, t1)
@@ -434,8 +489,7 @@ class CartesianAxisVectorEnv(_Episodes):
         """A reset of the masked envs: a new path length, no last energy, no steps."""
         self._draw(mask)
         self._last_J[mask] = 0.0
-        self._elapsed[mask] = 0
-        self._autoreset[mask] = False
+        self._begin(mask)
 
     def _draw(self, mask: np.ndarray) -> None:
         """The masked envs' next path lengths, each from its own generator."""

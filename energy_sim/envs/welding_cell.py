@@ -299,8 +299,9 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
       or ``"per_move"`` (every free move's time scale; Action Space).
     * ``evaluation``: ``"exact"`` (default: each period one compiled call) or
       ``"table"`` (each robot's periods looked up in a table over β,
-      :mod:`energy_sim.cell.table`, within ~1e-7 of the exact energies and with
-      the exact timing; the batched env's evaluation, docs/envs.md). ``"table"``
+      :mod:`energy_sim.cell.table`: the energies within ~1e-7 of the exact ones,
+      their split by phase and destination within ~2e-5 of a robot's energy, the
+      timing exact; the batched env's evaluation, docs/envs.md). ``"table"``
       needs the inverse dynamics, ``action="beta_home"``, a fixed ``brake_delay``
       and no ``variability``.
     * ``render_mode``: None only (nothing to render).
