@@ -14,8 +14,13 @@ physics step ``--dt``:
 * the mechanics split into one 6-dof model per robot (the robots never touch), all
   four stepped by one ``mujoco.rollout`` call on ``--threads`` threads, with their
   largest differences from the composed model (not bit for bit: the composed
-  model's sums run over all 24 dofs) — the measurement behind a per-robot forward
-  mode.
+  model's sums run over all 24 dofs);
+* the **chunked loop** (``forward_loop: chunked``, issue 24: goal 100x) — the
+  composed model stepped a chunk of 1 000 steps at a time by ``mujoco.rollout``,
+  the drive bank of all robots over every step of each chunk in one compiled call
+  (the coupled loop's energies bit for bit) — and the same with the per-robot models
+  on ``--threads`` threads (``CellForward(mechanics="split")``, <= 1e-9), as ratios
+  to the bare 24-dof step loop and to the coupled loop of the same run.
 
 It prints the simulated time over the wall time of each (the median of
 ``--repeats`` runs, measured in this one run), the energies of both paths (equal
@@ -38,7 +43,7 @@ import numpy as np
 from energy_sim.cell.forward import CellForward
 from energy_sim.cell.timing import STRATEGIES
 from energy_sim.drive.recorder import RecordingBank
-from energy_sim.dynamics.forward import ForwardLoop, rollout_record
+from energy_sim.dynamics.forward import CHUNK_STEPS, ForwardLoop, rollout_record
 from energy_sim.dynamics.servo import servo_ctrl
 from energy_sim.scenario import build_cell, load_scenario
 
@@ -62,24 +67,6 @@ def inputs(forward: CellForward, betas, T_b):
         gamma[:, k] = forward.t[:-1] < period.t_close_s - 1e-12
         q0.append(ref.motion.q[0])
     return ctrl, np.array(q0), gamma
-
-
-def split_models(forward: CellForward):
-    """One servo model per robot (its placement alone in the cell), as CellForward builds
-    the composed one."""
-    from energy_sim.cell.layout import compose_cell
-    from energy_sim.robot.forward import build_servo_model
-
-    out = []
-    for p, robot in zip(forward.placements, forward.cell.robots, strict=True):
-        root = compose_cell([p], with_static_parts=False)
-        spec = [(p.prefix, robot.robot, robot.plan.home_pose)]
-        out.append(
-            build_servo_model(
-                root.to_xml_string(), root.get_assets(), spec, forward.settings.servo, forward.h
-            )
-        )
-    return out
 
 
 def split_rollout(models, ctrl, q0, actuators, threads: int):
@@ -173,16 +160,38 @@ def main(argv: list[str] | None = None) -> int:
             for k in range(R)
         )
 
-    models = split_models(forward)
+    models = forward.split_models()
+    on = gamma.astype(bool)
+
+    def chunked():
+        bank = RecordingBank(drives, h, N, avg=avg, bus_states=starts)
+        rollout_record(
+            sm.model,
+            sm.axes,
+            ctrl,
+            q0,
+            chunk_steps=CHUNK_STEPS,
+            on_chunk=lambda k0, k1, tau, om: bank.on_steps(k0 * h, tau, om, on[k0:k1]),
+        )
+        return bank.traces()
+
+    def chunked_split():
+        bank = RecordingBank(drives, h, N, avg=avg, bus_states=starts)
+        forward._chunked(ctrl, q0, on, [{} for _ in range(R)], bank, threads=args.threads)
+        return bank.traces()
 
     def split():
         return split_rollout(models, ctrl, q0, sm.axes.actuator, args.threads)
 
     coupled()  # warm-up: compiled drive kernels, caches
+    chunked()
+    chunked_split()
     t_bare = timed(bare, args.repeats)
     t_coupled = timed(coupled, args.repeats)
     t_fast = timed(fast, args.repeats)
     t_split = timed(split, args.repeats)
+    t_chunked = timed(chunked, args.repeats)
+    t_chunked_split = timed(chunked_split, args.repeats)
     E_c = [float(np.sum(tr.P_ac) * h) for tr in t_coupled[2]]
     E_f = [float(np.sum(tr.P_ac) * h) for tr in t_fast[2]]
     runs = forward.run(betas, T_b, loop="recorded")
@@ -195,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
         ("coupled: drive hook every step", t_coupled),
         ("fast path: rollout + whole drive", t_fast),
         (f"split: 4 x 6-dof rollout, {args.threads} thr.", t_split),
+        ("chunked: rollout + drive each chunk", t_chunked),
+        (f"chunked, split models, {args.threads} thr.", t_chunked_split),
     ):
         print(
             f"{label:<34} {wall:>9.3f} {period / wall:>12.1f} {1e6 * wall / N:>8.1f}   "
@@ -212,8 +223,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{np.abs(tau_split - composed.tau_m[:N]).max():.1e} N m"
     )
     worst = max(abs(a - b) / b for a, b in zip(E_c, E_f, strict=True))
+    E_k = [float(np.sum(tr.P_ac) * h) for tr in t_chunked[2]]
+    worst_k = max(abs(a - b) / b for a, b in zip(E_k, E_c, strict=True))
+    E_s = [float(np.sum(tr.P_ac) * h) for tr in t_chunked_split[2]]
+    worst_s = max(abs(a - b) / b for a, b in zip(E_s, E_c, strict=True))
     print(f"energies [kJ], coupled: {' '.join(f'{e / 1e3:.3f}' for e in E_c)}")
     print(f"coupled vs fast path: max relative difference {worst:.1e} (must be <= 1e-9)")
+    print(f"chunked vs coupled: max relative difference {worst_k:.1e} (bit for bit: 0)")
+    print(f"chunked split vs coupled: max relative difference {worst_s:.1e} (must be <= 1e-9)")
     dev = [r.tracking.energy_deviation_pct for r in runs]
     print(f"forward vs inverse mode per robot [%]: {' '.join(f'{d:+.4f}' for d in dev)}")
     ratio, ratio_cpu = period / t_coupled[0], period / t_coupled[1]
@@ -225,6 +242,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{period / t_fast[0]:.1f}x ({period / t_fast[1]:.1f}x by CPU time); MuJoCo alone "
         f"{period / t_bare[0]:.1f}x"
     )
+    for label, t_k in (("chunked loop", t_chunked), ("chunked loop, split", t_chunked_split)):
+        r_k = period / t_k[0]
+        print(
+            f"{label}: {r_k:.1f}x real time ({period / t_k[1]:.1f}x by CPU time), "
+            f"{t_bare[0] / t_k[0]:.2f}x the bare 24-dof step loop and "
+            f"{t_coupled[0] / t_k[0]:.2f}x the coupled loop of this run: "
+            f"{'reaches' if r_k >= GOAL else 'does not reach'} the goal {GOAL:g}x"
+        )
     return 0
 
 

@@ -84,6 +84,71 @@ def test_coupled_and_recorded_cells_agree(setup, forward):
         assert a.tracking.loop == "coupled" and b.tracking.loop == "recorded"
 
 
+def test_the_chunked_loop_is_the_coupled_loop(setup, forward):
+    """The composed model stepped by rollout in chunks, the drive bank over every step of
+    each chunk: the coupled loop's traces and motions bit for bit."""
+    R = len(setup.cell.robots)
+    betas, T_b = scaled_betas(setup.cell), [0.1, 5.0, 20.0, 0.1][:R]
+    coupled = forward.run(betas, T_b, loop="coupled")
+    chunked = forward.run(betas, T_b, loop="chunked")
+    for a, b in zip(coupled, chunked, strict=True):
+        assert b.tracking.loop == "chunked" and b.E_J == a.E_J
+        assert np.array_equal(b.trace.P_ac, a.trace.P_ac)
+        assert np.array_equal(b.motion.q, a.motion.q) and np.array_equal(b.tau_m, a.tau_m)
+
+
+def test_the_split_chunked_loop_gives_the_coupled_energies(setup, short_yaml, forward):
+    """One 6-dof model per robot, stepped in chunks on all cores, the drive over every
+    step of each chunk: the coupled loop's energies to 1e-9 (measured ~2e-10), its
+    motions to the constraint solver's tolerance."""
+    R = len(setup.cell.robots)
+    split = CellForward(
+        setup.cell, placements=load_scenario(short_yaml).spec.placements(), mechanics="split"
+    )
+    betas, T_b = scaled_betas(setup.cell), [0.1, 5.0, 20.0, 0.1][:R]
+    coupled = forward.run(betas, T_b, loop="coupled")
+    chunked = split.run(betas, T_b, loop="chunked")
+    for a, b in zip(coupled, chunked, strict=True):
+        assert b.tracking.loop == "chunked"
+        assert b.E_J == pytest.approx(a.E_J, rel=1e-9)
+        for f in ("E_mech_net_J", "E_Cu_J", "E_D_J", "E_br_J"):
+            assert getattr(b.ledger, f) == pytest.approx(getattr(a.ledger, f), rel=1e-8, abs=1e-6)
+        np.testing.assert_allclose(b.motion.q, a.motion.q, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(b.tau_m, a.tau_m, rtol=0, atol=1e-5)
+        assert np.array_equal(b.trace.gamma_br, a.trace.gamma_br)
+    assert len(split.split_models()) == R and split.split_models()[0].model.nv == 6
+    with pytest.raises(ParameterError, match="mechanics = 'both': must be 'composed' or"):
+        CellForward(setup.cell, mechanics="both")
+
+
+def test_chunks_of_any_size_and_thread_counts_agree(setup, forward):
+    """The split rollout is deterministic: one thread or several give the same bits;
+    other chunk sizes (warm starts rebuilt at the cuts) agree to the solver's tolerance."""
+    from energy_sim.dynamics.forward import split_rollout_record
+    from energy_sim.dynamics.servo import servo_ctrl
+
+    models = forward.split_models()
+    N = len(forward.t) - 1
+    ctrls, q0 = [], []
+    for k, (robot, m) in enumerate(zip(setup.cell.robots, models, strict=True)):
+        _, ref = forward.reference(k, 1.0)  # the period at β = 1, as a run plans it
+        c = np.zeros((N + 1, m.model.nu))
+        c[:, m.axes.actuator[0]] = servo_ctrl(
+            ref.tau_ff, ref.motion.q, ref.v, forward.servo.gains[k], robot.robot.gear
+        )
+        ctrls.append(c)
+        q0.append(ref.motion.q[0])
+    q0 = np.array(q0)
+    args = ([m.model for m in models], [m.axes for m in models], ctrls, q0)
+    one = split_rollout_record(*args, nthread=1, chunk_steps=500)
+    two = split_rollout_record(*args, nthread=2, chunk_steps=500)
+    assert np.array_equal(one.q, two.q) and np.array_equal(one.tau_m, two.tau_m)
+    other = split_rollout_record(*args, nthread=2, chunk_steps=N)
+    np.testing.assert_allclose(other.q, one.q, rtol=0, atol=1e-10)
+    with pytest.raises(ParameterError, match="chunk_steps = 0: must be an integer >= 1"):
+        split_rollout_record(*args, chunk_steps=0)
+
+
 def test_robots_in_the_composed_cell_move_as_if_alone(setup, forward):
     """No contact, independent trees: each robot in the cell = the same robot run alone."""
     from energy_sim.robot.forward import run_program_forward

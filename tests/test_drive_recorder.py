@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -100,3 +101,47 @@ def test_recording_bank_limits():
         bank.on_step(2 * DT, zero, zero, on)
     with pytest.raises(DriveError, match="NaN or inf"):
         RecordingBank([P], DT, 5).on_step(0.0, np.full((1, 6), np.inf), zero, on)
+
+
+@pytest.mark.parametrize("mode", ["fixed", "running"])
+def test_steps_in_chunks_equal_steps_one_by_one(mode):
+    """on_steps (one compiled call per chunk, as the chunked forward loop drives it) gives
+    every field of every trace bit for bit as on_step, whatever the chunks."""
+    runs = loads(3, seconds=3.0)
+    params = [P, DriveParams(P_cab_W=300.0), P]
+    N = len(runs[0][0].moving)
+    tau = np.stack([ld.tau_m for ld, _ in runs], axis=1)  # (N, R, n)
+    omega = np.stack([ld.omega_m for ld, _ in runs], axis=1)
+    gamma = np.stack([br.gamma_br for _, br in runs], axis=1)  # (N, R) int8 0/1
+    avg = "running"
+    if mode == "fixed":
+        avg = [
+            simulate_drive(p, DT, ld.tau_m, ld.omega_m, br.gamma_br).avg
+            for p, (ld, br) in zip(params, runs, strict=True)
+        ]
+    one = RecordingBank(params, DT, N, avg=avg)
+    for j in range(N):
+        one.on_step(j * DT, tau[j], omega[j], gamma[j])
+    chunked = RecordingBank(params, DT, N, avg=avg)
+    cuts = [0, 1, 17, 1000, N - 1, N]
+    for k0, k1 in itertools.pairwise(cuts):
+        P_ac = chunked.on_steps(k0 * DT, tau[k0:k1], omega[k0:k1], gamma[k0:k1].astype(bool))
+        assert P_ac.shape == (k1 - k0, 3)
+    assert chunked.steps == N and chunked.bus_states == one.bus_states
+    for a, b in zip(chunked.traces(), one.traces(), strict=True):
+        assert fields_equal(a, b) == []
+
+
+def test_steps_in_chunks_refuse_bad_input():
+    bank = RecordingBank([P, P], DT, 10)
+    tau, on = np.zeros((4, 2, 6)), np.ones((4, 2), dtype=bool)
+    with pytest.raises(DriveError, match=r"expected shapes \(K, 2, 6\), \(K, 2, 6\), \(K, 2\)"):
+        bank.on_steps(0.0, tau, tau, on[:, :1])
+    with pytest.raises(DriveError, match="NaN or inf"):
+        bank.on_steps(0.0, np.full((4, 2, 6), np.nan), tau, on)
+    with pytest.raises(DriveError, match="every value must be 0 or 1"):
+        bank.on_steps(0.0, tau, tau, np.full((4, 2), 2))
+    bank.on_steps(0.0, tau, tau, on)
+    bank.on_steps(4 * DT, tau, tau, on.astype(np.int8))  # 0/1 integers as well
+    with pytest.raises(DriveError, match=r"records 10 steps; steps 8..11 asked"):
+        bank.on_steps(8 * DT, tau, tau, on)

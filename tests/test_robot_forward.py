@@ -96,6 +96,19 @@ def test_coupled_and_recorded_loops_give_the_same_energies(robot, coupled):
     assert np.array_equal(coupled.motion.q, recorded.motion.q)
 
 
+def test_the_chunked_loop_follows_the_coupled_one_through_payload_changes(robot):
+    """One model stepped by rollout in chunks (cut at the payload events too), the drive
+    over every step of each chunk: the coupled loop's numbers bit for bit."""
+    coupled = run_program_forward(robot, PICK_PLACE, 1e-3, hold_until_s=8.0)
+    chunked = run_program_forward(
+        robot, PICK_PLACE, 1e-3, hold_until_s=8.0, settings=ForwardSettings(loop="chunked")
+    )
+    assert chunked.tracking.loop == "chunked"
+    assert chunked.ledger == coupled.ledger
+    assert np.array_equal(chunked.trace.P_ac, coupled.trace.P_ac)
+    assert np.array_equal(chunked.motion.q, coupled.motion.q)
+
+
 def test_stage_records_of_a_forward_run(robot, coupled):
     run = coupled
     N = len(run.trace.t)

@@ -71,7 +71,7 @@ def test_forward_keys_build_the_settings(tmp_path, short_program):
         ),
         (
             {"dynamics": "forward", "forward_loop": "fast"},
-            "forward_loop = 'fast': input should be 'coupled' or 'recorded'",
+            "forward_loop = 'fast': input should be 'coupled', 'recorded' or 'chunked'",
         ),
         (
             {"dynamics": "forward", "dt_s": 0.005, "servo": {"bandwidth_hz": 100.0}},

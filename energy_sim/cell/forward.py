@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import NamedTuple
@@ -35,7 +36,13 @@ from energy_sim.drive.brakes import BrakeSchedule, brakes_open
 from energy_sim.drive.chain import PowerTrace
 from energy_sim.drive.ledger import EnergyLedger
 from energy_sim.drive.recorder import RecordingBank
-from energy_sim.dynamics.forward import ForwardLoop, ModelEvent, rollout_record
+from energy_sim.dynamics.forward import (
+    CHUNK_STEPS,
+    ForwardLoop,
+    ModelEvent,
+    rollout_record,
+    split_rollout_record,
+)
 from energy_sim.dynamics.loads import JointLoads, MotorLoads
 from energy_sim.dynamics.servo import servo_ctrl
 from energy_sim.exceptions import ParameterError
@@ -44,7 +51,9 @@ from energy_sim.motion.trajectory import check_override
 from energy_sim.period.model import PeriodPlan
 from energy_sim.robot.columns import axis_columns
 from energy_sim.robot.forward import (
+    FORWARD_LOOPS,
     ForwardSettings,
+    ServoModel,
     applied_loads,
     build_servo_model,
     check_stability,
@@ -55,6 +64,8 @@ from energy_sim.robot.tracking import TrackingReport, tracking_report
 
 #: References (the program at one β on the grid) kept per robot, least recently used out.
 REFERENCES_PER_ROBOT = 4
+#: Threads of the "chunked" loop's rollout (this machine's cores, at most one per robot).
+SPLIT_THREADS = max(1, os.cpu_count() or 1)
 
 
 class ForwardPeriod(NamedTuple):
@@ -111,7 +122,11 @@ class CellForward:
 
     ``placements``: base poses (and start payloads) of the robots, in the
     order of ``cell.robots`` (default: each robot at the origin — the joint
-    dynamics do not depend on the base pose); ``dt_s``: the largest physics step.
+    dynamics do not depend on the base pose); ``dt_s``: the largest physics step;
+    ``mechanics``: the ``"chunked"`` loop's — ``"composed"`` (default: the one model,
+    bit for bit the coupled loop) or ``"split"`` (one model per robot on all cores,
+    :meth:`split_models`: faster where there are more cores than two, the energies
+    within ~2e-10 of the coupled loop's; docs/forward.md).
     """
 
     def __init__(
@@ -120,7 +135,11 @@ class CellForward:
         settings: ForwardSettings | None = None,
         dt_s: float = 1e-3,
         placements: Sequence[RobotPlacement] | None = None,
+        mechanics: str = "composed",
     ) -> None:
+        if mechanics not in ("composed", "split"):
+            raise ParameterError(f"mechanics = {mechanics!r}: must be 'composed' or 'split'")
+        self.mechanics = mechanics
         self.cell = cell
         self.settings = ForwardSettings() if settings is None else settings
         self.dt_s = float(dt_s)
@@ -153,6 +172,7 @@ class CellForward:
             self.settings.servo,
             self.h,
         )
+        self._split: tuple[ServoModel, ...] | None = None  # the "chunked" loop's models
         # ~15 MB per reference of a 50 s period: the latest REFERENCES_PER_ROBOT per robot
         self._refs: LRUCache[tuple, tuple[ProgramPlan, ProgramReference]] = LRUCache(
             REFERENCES_PER_ROBOT * len(robots)
@@ -192,12 +212,16 @@ class CellForward:
         """Every robot's period at its :class:`~energy_sim.period.model.PeriodPlan` (a time
         scale per move, the brake delays), simulated forward together.
 
-        ``loop``: "coupled" (the drive bank in the step hook) or "recorded"
-        (``mujoco.rollout``, then the whole-trace drive); default the settings'.
+        ``loop``: "coupled" (the drive bank in the step hook), "recorded"
+        (``mujoco.rollout``, then the whole-trace drive) or "chunked" (``mujoco.rollout``
+        a chunk of steps at a time, the drive bank over every step of each chunk: the
+        coupled loop's numbers bit for bit; with ``mechanics="split"`` one model per
+        robot, :meth:`split_models`, all in one rollout call per chunk on up to
+        :data:`SPLIT_THREADS` threads); default the settings'.
         """
         loop = self.settings.loop if loop is None else loop
-        if loop not in ("coupled", "recorded"):
-            raise ParameterError(f"loop = {loop!r}: must be 'coupled' or 'recorded'")
+        if loop not in FORWARD_LOOPS:
+            raise ParameterError(f"loop = {loop!r}: must be 'coupled', 'recorded' or 'chunked'")
         robots, tm, sm = self.cell.robots, self.cell.timing, self.servo
         R = len(robots)
         if len(plans) != R:
@@ -206,6 +230,7 @@ class CellForward:
         ctrl = np.zeros((N + 1, sm.model.nu))
         gamma = np.zeros((N, R), dtype=np.int8)
         events: dict[int, list[ModelEvent]] = {}
+        robot_events: list[dict[int, list[ModelEvent]]] = []
         inverse, refs = [], []
         for k, (robot, plan) in enumerate(zip(robots, plans, strict=True)):
             period = robot.timed(tm).evaluate(plan)  # the inverse mode's period
@@ -220,9 +245,9 @@ class CellForward:
                 ref.tau_ff, ref.motion.q, ref.v, sm.gains[k], robot.robot.gear
             )
             gamma[:, k] = brakes_on_grid(program, plan, self.t[:-1])
-            for step, edits in payload_events(
-                robot.robot, program, ref.piece, self.placements[k].prefix
-            ).items():
+            mine = payload_events(robot.robot, program, ref.piece, self.placements[k].prefix)
+            robot_events.append(mine)
+            for step, edits in mine.items():
                 events.setdefault(step, []).extend(edits)
             inverse.append(period)
             refs.append((program, ref))
@@ -236,6 +261,24 @@ class CellForward:
             rec = ForwardLoop(
                 sm.model, sm.axes, ctrl, q0, hook=bank, gamma_br=gamma, events=events
             ).run()
+            traces = list(bank.traces())
+        elif loop == "chunked":
+            bank = RecordingBank(drives, self.h, N, avg=avg, bus_states=starts)
+            on, h = gamma.astype(bool), self.h
+            if self.mechanics == "split":
+                rec = self._chunked(ctrl, q0, on, robot_events, bank)
+            else:
+                rec = rollout_record(
+                    sm.model,
+                    sm.axes,
+                    ctrl,
+                    q0,
+                    events=events,
+                    chunk_steps=CHUNK_STEPS,
+                    on_chunk=lambda k0, k1, tau, omega: bank.on_steps(
+                        k0 * h, tau, omega, on[k0:k1]
+                    ),
+                )
             traces = list(bank.traces())
         else:
             rec = rollout_record(sm.model, sm.axes, ctrl, q0, events=events)
@@ -255,6 +298,44 @@ class CellForward:
                 labels,
             )
             for k in range(R)
+        )
+
+    def split_models(self) -> tuple[ServoModel, ...]:
+        """One servo model per robot (its placement alone, as the composed model is built),
+        built on first use: the ``"chunked"`` loop's mechanics. The robots never touch, so
+        a robot's model follows the composed one to the solver's tolerance (~4e-11 rad
+        on the bundled cell: the composed model's sums run over all robots' dofs)."""
+        if self._split is None:
+            out = []
+            for p, robot in zip(self.placements, self.cell.robots, strict=True):
+                root = compose_cell([p], with_static_parts=False)
+                spec = [(p.prefix, robot.robot, robot.plan.home_pose)]
+                out.append(
+                    build_servo_model(
+                        root.to_xml_string(), root.get_assets(), spec, self.settings.servo, self.h
+                    )
+                )
+            self._split = tuple(out)
+        return self._split
+
+    def _chunked(self, ctrl, q0, on, robot_events, bank: RecordingBank, threads=None):
+        """The ``"chunked"`` loop: the robots' own models in one rollout call per chunk,
+        the drive bank over every step of each chunk (``on`` (N, R) the brakes)."""
+        models, sm = self.split_models(), self.servo
+        ctrls = []
+        for k, m in enumerate(models):
+            c = np.zeros((ctrl.shape[0], m.model.nu))
+            c[:, m.axes.actuator[0]] = ctrl[:, sm.axes.actuator[k]]
+            ctrls.append(c)
+        h = self.h
+        return split_rollout_record(
+            [m.model for m in models],
+            [m.axes for m in models],
+            ctrls,
+            q0,
+            events=robot_events,
+            nthread=min(SPLIT_THREADS if threads is None else threads, len(models)),
+            on_chunk=lambda k0, k1, tau, omega: bank.on_steps(k0 * h, tau, omega, on[k0:k1]),
         )
 
     def _period(self, k, ref_, rec, gamma, trace, avg, start, inverse, plan, settings, labels):

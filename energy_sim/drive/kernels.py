@@ -327,6 +327,17 @@ def step_bank(tau, omega, on, h, bank, rows: TraceRows) -> None:
 
 
 @njit(cache=True)
+def step_bank_many(tau, omega, on, h, bank, robot, axis, I_avg, gamma, k0: int) -> None:
+    """K streaming steps of R robots, as K calls of :func:`step_bank` (the same numbers):
+    tau, omega (K, R, n), on (K, R); step j writes column k0 + j of the records
+    ``robot`` (15, N, R), ``axis`` (9, N, R, n), ``I_avg`` (N, R, n), ``gamma`` (N, R)."""
+    for j in range(tau.shape[0]):
+        k = k0 + j
+        rows = TraceRows(robot[:, k], axis[:, k], I_avg[k], gamma[k])
+        step_bank(tau[j], omega[j], on[j], h, bank, rows)
+
+
+@njit(cache=True)
 def all_finite(a, b) -> bool:
     """True if every value of the arrays ``a`` and ``b`` (any shape) is finite."""
     for x in a.ravel():
@@ -353,4 +364,5 @@ __all__ = (
     "run_bus",
     "run_trace",
     "step_bank",
+    "step_bank_many",
 )

@@ -27,6 +27,7 @@ from energy_sim.drive.chain import (
 from energy_sim.drive.dc_bus import DcBusState
 from energy_sim.drive.params import DriveParams
 from energy_sim.exceptions import DriveError
+from energy_sim.jit import compiled_for
 
 
 class RecordingBank(DriveBank):
@@ -58,6 +59,8 @@ class RecordingBank(DriveBank):
         self._I_avg = record.I_avg.reshape(N, R, n)
         self._gamma = record.gamma_br.reshape(N, R)
         self._step = self._compiled_step(self._column(0))  # every column has one type
+        self._many = None  # on_steps' compiled call, resolved at its first use
+        self._record = (self._robot, self._axis, self._I_avg, self._gamma)
 
     @property
     def capacity(self) -> int:
@@ -73,6 +76,39 @@ class RecordingBank(DriveBank):
             raise DriveError(f"on_step: the bank records {self.capacity} steps, this is step {k}")
         self._advance(*self._inputs(tau_m_Nm, omega_m_rad_s, gamma_br), self._column(k))
         return self._robot[0, k]
+
+    def on_steps(
+        self, t0_s: float, tau_m_Nm: ArrayLike, omega_m_rad_s: ArrayLike, gamma_br: ArrayLike
+    ) -> np.ndarray:
+        """K recorded steps of Δt from ``t0_s`` [s] in one compiled call, the same numbers as
+        K :meth:`on_step` calls: torques and speeds (K, R, n), brake states (K, R) 0/1;
+        returns P_ac (K, R) [W] (a view of the record)."""
+        R, n = self.n_robots, self.n_axes
+        tau = np.ascontiguousarray(tau_m_Nm, dtype=float)
+        omega = np.ascontiguousarray(omega_m_rad_s, dtype=float)
+        on = np.asarray(gamma_br)
+        K = tau.shape[0] if tau.ndim == 3 else -1
+        if tau.shape != (K, R, n) or omega.shape != (K, R, n) or on.shape != (K, R):
+            raise DriveError(
+                f"tau_m, omega_m, gamma_br: expected shapes (K, {R}, {n}), (K, {R}, {n}), "
+                f"(K, {R}), got {tau.shape}, {omega.shape}, {on.shape}"
+            )
+        k = self.steps
+        if k + K > self.capacity:
+            raise DriveError(
+                f"on_steps: the bank records {self.capacity} steps; steps {k}..{k + K - 1} asked"
+            )
+        if not kernels.all_finite(tau, omega):
+            raise DriveError("tau_m, omega_m: contain NaN or inf")
+        if on.dtype != bool:
+            if not np.isin(on, (0, 1)).all():
+                raise DriveError("gamma_br: every value must be 0 or 1")
+            on = on.astype(bool)
+        args = (tau, omega, np.ascontiguousarray(on), self.dt, self._bank, *self._record)
+        if self._many is None:  # resolved once: every later call has these types
+            self._many = compiled_for(kernels.step_bank_many, *args, 0)
+        self._many(*args, k)
+        return self._robot[0, k : k + K]
 
     def _column(self, k: int) -> kernels.TraceRows:
         """The rows of step k (views into the record)."""

@@ -175,16 +175,7 @@ class _Run:
         """
         data.ctrl[:] = self.ctrl[self.N]
         mujoco.mj_forward(self.model, data)
-        warned = {
-            mujoco.mjtWarning(i).name: data.warning[i].number
-            for i in range(len(data.warning))
-            if data.warning[i].number
-        }
-        if warned:
-            raise ModelError(
-                f"MuJoCo warned during the forward run: {warned} (unstable at the step "
-                f"{self.h:g} s? lower dt_s or servo.bandwidth_hz)"
-            )
+        _check_warnings([data], self.h)
         self.TAU[self.N] = data.actuator_force[self.a_idx]
         R, n, N = self.R, self.n, self.N
         # copies: a loop that is reset and run again refills its buffers
@@ -318,13 +309,22 @@ def rollout_record(
     q0: np.ndarray,
     *,
     events: Mapping[int, Sequence[ModelEvent]] | None = None,
+    chunk_steps: int | None = None,
+    on_chunk: Callable[[int, int, np.ndarray, np.ndarray], object] | None = None,
 ) -> ForwardRecord:
-    """The same N steps as :class:`ForwardLoop` with ``mujoco.rollout`` (no hook).
+    """The same N steps as :class:`ForwardLoop` with ``mujoco.rollout``.
 
-    The run is cut at the event steps; each piece continues from the state and
-    the solver warm start the previous one left, so the record equals the
-    loop's bit for bit.
+    The run is cut at the event steps (and every ``chunk_steps`` steps); each piece
+    continues from the state and the solver warm start the previous one left, so
+    the record equals the loop's bit for bit. After each piece,
+    ``on_chunk(k0, k1, tau_m, omega_m)`` receives its motor torques and speeds
+    (K, R, n) at t_k, computed as the loop hands them to its hook (the chunked
+    loop: the drive bank over every step of the piece).
     """
+    if chunk_steps is not None and (
+        isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1
+    ):
+        raise ParameterError(f"chunk_steps = {chunk_steps!r}: must be an integer >= 1")
     r = _Run(model, axes, ctrl, q0, events)
     data = mujoco.MjData(model)
     r.start(data)
@@ -334,7 +334,8 @@ def rollout_record(
     state = np.empty(n_state)
     mujoco.mj_getState(model, data, state, _FULL)
     warm = data.qacc_warmstart.copy()
-    cuts = sorted({0, *r.events, r.N})
+    cuts = sorted({0, *r.events, r.N, *range(0, r.N, chunk_steps or r.N)})
+    shape = (r.R, r.n)
     for k0, k1 in itertools.pairwise(cuts):
         if k0 > 0:
             for event in r.events.get(k0, ()):
@@ -347,6 +348,10 @@ def rollout_record(
         r.V[k0 + 1 : k1 + 1] = states[0][:, off_v + r.v_idx]
         state = states[0, -1].copy()
         warm = data.qacc_warmstart.copy()  # the solver's warm start after the piece
+        if on_chunk is not None:
+            K = k1 - k0
+            omega = (r.V[k0:k1] + r.V[k0 + 1 : k1 + 1]) * r.halfG  # ForwardLoop's ω_m
+            on_chunk(k0, k1, r.TAU[k0:k1].reshape(K, *shape), omega.reshape(K, *shape))
     mujoco.mj_setState(model, data, state, _FULL)
     return r.finish(data, None)
 
@@ -364,3 +369,119 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
         label = str(kind).split("_")[-1].lower()
         raise ModelError(f"model has no {label} {name!r}")
     return i
+
+
+#: Steps per chunk of :func:`split_rollout_record` (1 s at the default 1 ms step): long
+#: enough that a rollout call's set-up is negligible, short enough that the drive
+#: follows the mechanics closely.
+CHUNK_STEPS = 1000
+
+
+def split_rollout_record(
+    models: Sequence[mujoco.MjModel],
+    axes: Sequence[ServoAxes],
+    ctrls: Sequence[np.ndarray],
+    q0: np.ndarray,
+    *,
+    events: Sequence[Mapping[int, Sequence[ModelEvent]] | None] | None = None,
+    nthread: int = 1,
+    chunk_steps: int = CHUNK_STEPS,
+    on_chunk: Callable[[int, int, np.ndarray, np.ndarray], object] | None = None,
+) -> ForwardRecord:
+    """R robots, each in a model of its own, stepped together: one ``mujoco.rollout`` call
+    per chunk of steps advances all R models on ``nthread`` threads.
+
+    ``models[i]`` carries robot i alone (``axes[i]`` of shape (1, n)), ``ctrls[i]``
+    (N + 1, nu_i) its controls, ``q0`` (R, n) the start poses, ``events[i]`` its model
+    edits. The chunks are cut every ``chunk_steps`` steps and at every robot's
+    events; after each, ``on_chunk(k0, k1, tau_m, omega_m)`` receives the chunk's
+    motor torques and speeds (K, R, n) at t_k (as :class:`ForwardLoop`'s hook: the
+    drive bank of all robots). Each model's steps are those of a :class:`ForwardLoop`
+    on it, except that a chunk starts the constraint solver from the previous
+    step's acceleration rebuilt from its velocities ((v_{k+1} − v_k)/h, the
+    semi-implicit Euler step) — MuJoCo's rollout does not return the solver's own
+    warm start — so a model's record equals an unchunked run of it to the solver's
+    tolerance (≤ 1e-12 rad in the tests), and is the same for any thread count.
+    Returns the record of all R robots, shaped as a composed model's.
+    """
+    R = len(models)
+    if not (len(axes) == len(ctrls) == R) or np.shape(q0)[0] != R:
+        raise ParameterError(f"models, axes, ctrls, q0: need one per robot ({R})")
+    if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1:
+        raise ParameterError(f"chunk_steps = {chunk_steps!r}: must be an integer >= 1")
+    sizes = {(m.nq, m.nv, m.nu, m.na, m.nsensor) for m in models}
+    if len(sizes) != 1:
+        raise ModelError(
+            f"models: sizes (nq, nv, nu, na, nsensor) differ {sorted(sizes)}; one rollout "
+            "call steps models of one size"
+        )
+    events = [None] * R if events is None else list(events)
+    runs = [
+        _Run(m, a, c, q, e) for m, a, c, q, e in zip(models, axes, ctrls, q0, events, strict=True)
+    ]
+    N, h = runs[0].N, runs[0].h
+    if any(r.N != N or r.h != h or r.R != 1 for r in runs):
+        raise ParameterError("models, ctrls: every robot needs one robot, the same steps and h")
+    m0 = models[0]
+    n_state = mujoco.mj_stateSize(m0, _FULL)
+    off_q = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME)
+    off_v = off_q + m0.nq
+    nv = m0.nv
+    datas = [mujoco.MjData(m) for m in models]
+    state = np.empty((R, n_state))
+    for i, (r, d) in enumerate(zip(runs, datas, strict=True)):
+        r.start(d)  # step 0's events, the start pose at rest
+        mujoco.mj_getState(r.model, d, state[i], _FULL)
+    warm = np.stack([d.qacc_warmstart.copy() for d in datas])
+    cuts = sorted({0, N, *range(0, N, chunk_steps), *(k for r in runs for k in r.events)})
+    # one MjData per thread (rollout runs as many threads as it gets datas); a fresh pool
+    # per call measured faster here than rollout's persistent pool (docs/forward.md)
+    thread_data = [mujoco.MjData(m0) for _ in range(max(1, min(int(nthread), R)))]
+    for k0, k1 in itertools.pairwise(cuts):
+        if k0 > 0:
+            for r in runs:
+                for event in r.events.get(k0, ()):
+                    event(r.model)
+        control = np.stack([r.ctrl[k0:k1] for r in runs])
+        states, sensors = mujoco.rollout.rollout(
+            list(models), thread_data, state, control, initial_warmstart=warm, chunk_size=1
+        )
+        for i, r in enumerate(runs):
+            r.TAU[k0:k1] = sensors[i][:, r.s_idx]
+            r.Q[k0 + 1 : k1 + 1] = states[i][:, off_q + r.q_idx]
+            r.V[k0 + 1 : k1 + 1] = states[i][:, off_v + r.v_idx]
+        v_end = states[:, -1, off_v : off_v + nv]
+        v_before = (
+            states[:, -2, off_v : off_v + nv] if k1 - k0 > 1 else state[:, off_v : off_v + nv]
+        )
+        warm = (v_end - v_before) / h  # the last step's qacc (semi-implicit Euler)
+        state = states[:, -1].copy()
+        if on_chunk is not None:
+            V = np.stack([r.V[k0 : k1 + 1] for r in runs], axis=1)  # (K + 1, R, n)
+            tau = np.stack([r.TAU[k0:k1] for r in runs], axis=1)
+            halfG = np.stack([r.halfG for r in runs])  # (R, n)
+            on_chunk(k0, k1, tau, (V[:-1] + V[1:]) * halfG)
+    records = []
+    for i, (r, d) in enumerate(zip(runs, datas, strict=True)):
+        mujoco.mj_setState(r.model, d, state[i], _FULL)
+        records.append(r.finish(d, None))
+    _check_warnings(thread_data, h)
+    t = records[0].t
+    fields = ("q", "qd", "qdd", "tau_m", "omega_m")
+    joined = {f: np.concatenate([getattr(x, f) for x in records], axis=1) for f in fields}
+    return ForwardRecord(t, **joined, P_ac=None)
+
+
+def _check_warnings(datas: Sequence[mujoco.MjData], h: float) -> None:
+    """Raise ModelError if MuJoCo warned in any of ``datas`` (as :meth:`_Run.finish`)."""
+    warned = {
+        mujoco.mjtWarning(i).name: d.warning[i].number
+        for d in datas
+        for i in range(len(d.warning))
+        if d.warning[i].number
+    }
+    if warned:
+        raise ModelError(
+            f"MuJoCo warned during the forward run: {warned} (unstable at the step "
+            f"{h:g} s? lower dt_s or servo.bandwidth_hz)"
+        )

@@ -80,6 +80,7 @@ def format_tracking(tr: TrackingReport, indent: str = "") -> list[str]:
     coupling = {
         "coupled": "drive chain coupled every step",
         "recorded": "steps recorded, then the whole-trace drive",
+        "chunked": "drive chain over every step of each rollout chunk",
     }.get(tr.loop, tr.loop)
 
     def row(label: str, values: np.ndarray, fmt: str) -> str:

@@ -78,7 +78,7 @@ class Tracking(TypedDict):
     """MuJoCo physics step h [s]."""
     servo: Servo
     """The servo's bandwidth and damping."""
-    loop: Literal["coupled", "recorded"]
+    loop: Literal["coupled", "recorded", "chunked"]
     """``coupled``: the drive chain stepped with the physics; ``recorded``: steps recorded,
     then the whole-trace drive."""
     max_error_rad: PerAxis

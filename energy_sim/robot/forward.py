@@ -37,6 +37,7 @@ import numpy as np
 from energy_sim.checks import SCHEMA_CONFIG
 from energy_sim.drive.recorder import RecordingBank
 from energy_sim.dynamics.forward import (
+    CHUNK_STEPS,
     ForwardLoop,
     ServoAxes,
     add_torque_sensors,
@@ -78,6 +79,10 @@ from energy_sim.robot.tracking import tracking_report
 STABILITY_POSES = 200
 
 
+#: How the drive chain meets the mechanics (:class:`ForwardSettings`).
+FORWARD_LOOPS = ("coupled", "recorded", "chunked")
+
+
 @dataclass(frozen=True)
 class ForwardSettings:
     """How a forward run is done: the servo loop and how the drive chain is coupled.
@@ -85,19 +90,25 @@ class ForwardSettings:
     ``loop``: "coupled" — the drive chain receives every physics step through
     the step hook; "recorded" — ``mujoco.rollout`` records the steps and the
     whole-trace drive runs after them (same energies, faster; valid because the
-    drive does not act back on the mechanics).
+    drive does not act back on the mechanics); "chunked" — ``mujoco.rollout``
+    steps the mechanics a chunk of :data:`~energy_sim.dynamics.forward.CHUNK_STEPS`
+    steps at a time and the drive receives every physics step of each chunk in one
+    compiled call (the coupled loop's numbers bit for bit, at the fast path's
+    speed: docs/forward.md).
     """
 
     __pydantic_config__ = SCHEMA_CONFIG
 
     servo: ServoParams = DEFAULT_SERVO
-    loop: Literal["coupled", "recorded"] = "coupled"
+    loop: Literal["coupled", "recorded", "chunked"] = "coupled"
 
     def __post_init__(self) -> None:
         if not isinstance(self.servo, ServoParams):
             raise ParameterError(f"servo = {self.servo!r}: expected ServoParams")
-        if self.loop not in ("coupled", "recorded"):
-            raise ParameterError(f"loop = {self.loop!r}: must be 'coupled' or 'recorded'")
+        if self.loop not in FORWARD_LOOPS:
+            raise ParameterError(
+                f"loop = {self.loop!r}: must be 'coupled', 'recorded' or 'chunked'"
+            )
 
 
 class ServoModel(NamedTuple):
@@ -269,6 +280,19 @@ def run_program_forward(
             events=events,
         )
         rec = loop.run()
+        trace = bank.traces()[0]
+    elif settings.loop == "chunked":
+        bank = RecordingBank([drive], h, N, avg=[avg])
+        on = brakes.gamma_br.astype(bool)[:, None]
+        rec = rollout_record(
+            sm.model,
+            sm.axes,
+            ctrl,
+            q0[None],
+            events=events,
+            chunk_steps=CHUNK_STEPS,
+            on_chunk=lambda k0, k1, tau, omega: bank.on_steps(k0 * h, tau, omega, on[k0:k1]),
+        )
         trace = bank.traces()[0]
     else:
         rec = rollout_record(sm.model, sm.axes, ctrl, q0[None], events=events)

@@ -33,7 +33,7 @@ class TrackingReport(NamedTuple):
     timestep_s: float  #: physics step h [s]
     bandwidth_hz: float = math.nan  #: servo bandwidth f_c [Hz]
     damping_ratio: float = math.nan  #: servo damping ratio ζ
-    loop: str = ""  #: "coupled" or "recorded"
+    loop: str = ""  #: "coupled", "recorded" or "chunked"
 
     @property
     def energy_deviation_pct(self) -> float:

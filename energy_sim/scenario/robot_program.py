@@ -31,9 +31,11 @@ Step = Annotated[PtpStep | StandstillStep | PayloadStep | HomeStep, Field(discri
 #: ``dynamics``: "inverse" (default) computes the loads from the reference by inverse
 #: dynamics, "forward" simulates the arm under servo control at the physics step
 #: ``dt_s``; ``servo``: the position loop; ``forward_loop``: "coupled" (the drive chain
-#: in the step loop) or "recorded" (rollout, then the whole-trace drive).
+#: in the step loop), "recorded" (rollout, then the whole-trace drive) or "chunked"
+#: (rollout a chunk at a time — in a cell one model per robot on both cores — and the
+#: drive over every step of each chunk).
 Dynamics = Literal["inverse", "forward"]
-LoopKind = Literal["coupled", "recorded"]
+LoopKind = Literal["coupled", "recorded", "chunked"]
 
 
 class ForwardKeys(StrictModel):
