@@ -109,3 +109,15 @@ def test_bench_calibration_runs_and_recovers(repo_root, capsys):
     out = capsys.readouterr().out
     assert "recovery: PASS" in out and "synthetic 5-parameter fit:" in out
     assert "with a payload change (MuJoCo re-run)" in out
+
+
+def test_ppo_example_learns_toward_o5(repo_root, capsys, tmp_path):
+    """The PPO example on the batched env (needs PyTorch, not in the test extra: skipped
+    in CI): a short run prints its gap to O5 and draws its learning curve."""
+    pytest.importorskip("torch")
+    tool = load_script(repo_root, "ppo_vector_env")
+    png = tmp_path / "curve.png"
+    args = ["--num-envs", "16", "--cycles", "2048", "--rollout", "16", "--eval-every", "2"]
+    assert tool.main([*args, "--png", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "gap to O5" in out and "of O5's saving over O1" in out and png.stat().st_size > 10_000
