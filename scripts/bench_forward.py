@@ -95,6 +95,23 @@ def split_rollout(models, ctrl, q0, actuators, threads: int):
     return q, tau
 
 
+def interleaved(fns, repeats: int) -> list[tuple[float, float, object]]:
+    """:func:`timed` of every function, the repeats interleaved (f1 f2 ... f1 f2 ...)."""
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
+    out: list[object] = [None] * len(fns)
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            t0, c0 = time.perf_counter(), time.process_time()
+            out[i] = fn()
+            wall[i].append(time.perf_counter() - t0)
+            cpu[i].append(time.process_time() - c0)
+    return [
+        (statistics.median(w), statistics.median(c), o)
+        for w, c, o in zip(wall, cpu, out, strict=True)
+    ]
+
+
 def timed(fn, repeats: int) -> tuple[float, float, object]:
     """Median wall time and median CPU time of this process [s], and the last result."""
     wall, cpu, out = [], [], None
@@ -186,12 +203,12 @@ def main(argv: list[str] | None = None) -> int:
     coupled()  # warm-up: compiled drive kernels, caches
     chunked()
     chunked_split()
-    t_bare = timed(bare, args.repeats)
-    t_coupled = timed(coupled, args.repeats)
-    t_fast = timed(fast, args.repeats)
-    t_split = timed(split, args.repeats)
-    t_chunked = timed(chunked, args.repeats)
-    t_chunked_split = timed(chunked_split, args.repeats)
+    # interleaved: each repeat runs every case once, so that all see the same machine
+    # (this one's speed drifts by tens of % within a minute); medians per case
+    cases = (bare, coupled, fast, split, chunked, chunked_split)
+    t_bare, t_coupled, t_fast, t_split, t_chunked, t_chunked_split = interleaved(
+        cases, args.repeats
+    )
     E_c = [float(np.sum(tr.P_ac) * h) for tr in t_coupled[2]]
     E_f = [float(np.sum(tr.P_ac) * h) for tr in t_fast[2]]
     runs = forward.run(betas, T_b, loop="recorded")
