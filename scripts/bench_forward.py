@@ -178,7 +178,6 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     models = forward.split_models()
-    on = gamma.astype(bool)
 
     def chunked():
         bank = RecordingBank(drives, h, N, avg=avg, bus_states=starts)
@@ -188,13 +187,13 @@ def main(argv: list[str] | None = None) -> int:
             ctrl,
             q0,
             chunk_steps=CHUNK_STEPS,
-            on_chunk=lambda k0, k1, tau, om: bank.on_steps(k0 * h, tau, om, on[k0:k1]),
+            on_chunk=bank.chunk_hook(gamma),
         )
         return bank.traces()
 
     def chunked_split():
         bank = RecordingBank(drives, h, N, avg=avg, bus_states=starts)
-        forward._chunked(ctrl, q0, on, [{} for _ in range(R)], bank, threads=args.threads)
+        forward._chunked(ctrl, q0, [{}] * R, bank.chunk_hook(gamma), threads=args.threads)
         return bank.traces()
 
     def split():

@@ -26,6 +26,12 @@ ProfileKind = Literal["trapezoidal", "cycloidal"]
 PROFILE_KINDS: tuple[str, ...] = ("trapezoidal", "cycloidal")
 
 
+def cruise_speed(L_m, T_s, t1_s, t3_s):
+    """The cruise speed v0 = 2L/(2T − t1 − t3) [m/s] of a trapezoidal or cycloidal move
+    (Carabin, below (6)); floats or arrays (the batched axis env)."""
+    return 2.0 * L_m / (2.0 * T_s - t1_s - t3_s)
+
+
 @dataclass(frozen=True)
 class PtpProfile:
     """A rest-to-rest move of length ``L_m`` [m or rad] in ``T_s`` [s].
@@ -67,7 +73,7 @@ class PtpProfile:
     @property
     def v0(self) -> float:
         """Cruise speed [m/s] (Carabin, below (6))."""
-        return 2.0 * self.L_m / (2.0 * self.T_s - self.t1_s - self.t3_s)
+        return cruise_speed(self.L_m, self.T_s, self.t1_s, self.t3_s)
 
     @property
     def breakpoints(self) -> tuple[float, float, float, float]:

@@ -264,9 +264,8 @@ class CellForward:
             traces = list(bank.traces())
         elif loop == "chunked":
             bank = RecordingBank(drives, self.h, N, avg=avg, bus_states=starts)
-            on, h = gamma.astype(bool), self.h
             if self.mechanics == "split":
-                rec = self._chunked(ctrl, q0, on, robot_events, bank)
+                rec = self._chunked(ctrl, q0, robot_events, bank.chunk_hook(gamma))
             else:
                 rec = rollout_record(
                     sm.model,
@@ -275,9 +274,7 @@ class CellForward:
                     q0,
                     events=events,
                     chunk_steps=CHUNK_STEPS,
-                    on_chunk=lambda k0, k1, tau, omega: bank.on_steps(
-                        k0 * h, tau, omega, on[k0:k1]
-                    ),
+                    on_chunk=bank.chunk_hook(gamma),
                 )
             traces = list(bank.traces())
         else:
@@ -318,16 +315,15 @@ class CellForward:
             self._split = tuple(out)
         return self._split
 
-    def _chunked(self, ctrl, q0, on, robot_events, bank: RecordingBank, threads=None):
-        """The ``"chunked"`` loop: the robots' own models in one rollout call per chunk,
-        the drive bank over every step of each chunk (``on`` (N, R) the brakes)."""
+    def _chunked(self, ctrl, q0, robot_events, on_chunk, threads=None):
+        """The ``"chunked"`` loop on the robots' own models: one rollout call per chunk,
+        then ``on_chunk`` (the drive bank's :meth:`~RecordingBank.chunk_hook`)."""
         models, sm = self.split_models(), self.servo
         ctrls = []
         for k, m in enumerate(models):
             c = np.zeros((ctrl.shape[0], m.model.nu))
             c[:, m.axes.actuator[0]] = ctrl[:, sm.axes.actuator[k]]
             ctrls.append(c)
-        h = self.h
         return split_rollout_record(
             [m.model for m in models],
             [m.axes for m in models],
@@ -335,7 +331,7 @@ class CellForward:
             q0,
             events=robot_events,
             nthread=min(SPLIT_THREADS if threads is None else threads, len(models)),
-            on_chunk=lambda k0, k1, tau, omega: bank.on_steps(k0 * h, tau, omega, on[k0:k1]),
+            on_chunk=on_chunk,
         )
 
     def _period(self, k, ref_, rec, gamma, trace, avg, start, inverse, plan, settings, labels):

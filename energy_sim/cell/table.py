@@ -49,10 +49,10 @@ import numpy as np
 from energy_sim.cache import LRUCache
 from energy_sim.cell.cycle import LATE_TOL_S as CYCLE_LATE_TOL_S
 from energy_sim.cell.period import Cell, CellRobot, PeriodEnergy
-from energy_sim.drive.brakes import BRAKE_TOL_S, effective_brake_delay
+from energy_sim.drive.brakes import brake_closes, effective_brake_delay
 from energy_sim.drive.ledger import EnergyLedger
 from energy_sim.exceptions import ParameterError
-from energy_sim.period.kernel import LATE_TOL_S
+from energy_sim.period.kernel import is_late, wait_at_home
 from energy_sim.period.reference import MOVE
 
 #: Knots of a table over the robot's β range (2^12 + 1, geometric: over [0.02, 1] the
@@ -124,7 +124,7 @@ class PeriodTable:
         top = self._energy(self.hi)
         # the waits' brake cycles (their delays are fixed: open), then home's by β
         wait_home = top.period_s - top.t_prog_end_s
-        self._wait_cycles = top.brake_cycles - int(self._closes(np.array([wait_home]))[0])
+        self._wait_cycles = top.brake_cycles - int(brake_closes(self._T_close, wait_home))
         if lo == hi:  # one value of β: one knot
             self.beta = np.array([self.hi])
             self.values = np.array([_row(top)])
@@ -199,7 +199,6 @@ class PeriodTable:
         x, y = x[order], y[order]
         keep = np.concatenate([[True], np.diff(x) > 0])
         self.beta, self.values, self.edges = x[keep], y[keep], np.array(edges)
-        self._u = 1.0 / self.beta
         cells = np.array([*jumps.tolist(), *(j for j, _, _ in switches)], dtype=int)
         self.error_rel = self._error_estimate(betas, E, cells)
 
@@ -266,15 +265,13 @@ class PeriodTable:
             total = total + (D / beta if scaled else D / 1.0)
         return total
 
-    def _closes(self, wait_s: np.ndarray) -> np.ndarray:
-        return self._T_close < wait_s - BRAKE_TOL_S  # brakes.brake_closes
-
     def timing(self, beta: np.ndarray) -> Timing:
-        """Each β's period [s], forbidden-zone flag and brake cycles (Meike (46)-(50))."""
+        """Each β's period [s], forbidden-zone flag and brake cycles (Meike (46)-(50)), by
+        the period kernel's own rules on arrays."""
         program = self.program_s(beta)
-        wait = np.maximum(self._window - program, self._t_t)  # kernel.wait_at_home
-        forbidden = program > self._window - self._t_t + LATE_TOL_S  # kernel.is_late
-        cycles = self._wait_cycles + self._closes(wait).astype(np.int64)
+        wait = wait_at_home(program, self._window, self._t_t)
+        forbidden = is_late(program, self._window, self._t_t)
+        cycles = self._wait_cycles + brake_closes(self._T_close, wait).astype(np.int64)
         return Timing(program + wait, forbidden, cycles)
 
 
@@ -284,7 +281,9 @@ class Timing(NamedTuple):
     brake_cycles: np.ndarray  #: (N,) int64
 
 
-_TABLES: LRUCache[tuple, PeriodTable] = LRUCache(TABLE_CACHE_SIZE)
+#: (the cell, its table) per key: the cell kept, so that a dead cell's id, come back,
+#: cannot find another cell's table
+_TABLES: LRUCache[tuple, tuple[Cell, PeriodTable]] = LRUCache(TABLE_CACHE_SIZE)
 
 
 def period_table(
@@ -293,12 +292,10 @@ def period_table(
     """Robot k's :class:`PeriodTable`, built once per process (keyed by the cell object,
     which the environments share per scenario content, and the table's settings)."""
     key = (id(cell), k, float(T_b_s), float(lo), float(hi), int(points))
-    table = _TABLES.get(key)
-    if table is None or table._cell_ref is not cell:
-        table = PeriodTable(cell, k, T_b_s, lo, hi, points)
-        table._cell_ref = cell  # the id of a dead cell may come back: check identity
-        _TABLES.put(key, table)
-    return table
+    entry = _TABLES.get(key)
+    if entry is None or entry[0] is not cell:
+        entry = _TABLES.put(key, (cell, PeriodTable(cell, k, T_b_s, lo, hi, points)))
+    return entry[1]
 
 
 class CellTables:

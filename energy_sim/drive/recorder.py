@@ -110,6 +110,14 @@ class RecordingBank(DriveBank):
         self._many(*args, k)
         return self._robot[0, k : k + K]
 
+    def chunk_hook(self, gamma_br: ArrayLike):
+        """The chunked forward loop's ``on_chunk(k0, k1, tau_m, omega_m)`` for this bank:
+        steps k0..k1 − 1 through :meth:`on_steps`, with the brake states (N, R) 0/1 of
+        the whole run (``gamma_br``) at those steps."""
+        on = np.asarray(gamma_br).astype(bool)
+        dt = self.dt
+        return lambda k0, k1, tau, omega: self.on_steps(k0 * dt, tau, omega, on[k0:k1])
+
     def _column(self, k: int) -> kernels.TraceRows:
         """The rows of step k (views into the record)."""
         return kernels.TraceRows(

@@ -321,10 +321,8 @@ def rollout_record(
     (K, R, n) at t_k, computed as the loop hands them to its hook (the chunked
     loop: the drive bank over every step of the piece).
     """
-    if chunk_steps is not None and (
-        isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1
-    ):
-        raise ParameterError(f"chunk_steps = {chunk_steps!r}: must be an integer >= 1")
+    if chunk_steps is not None:
+        _check_chunk_steps(chunk_steps)
     r = _Run(model, axes, ctrl, q0, events)
     data = mujoco.MjData(model)
     r.start(data)
@@ -371,7 +369,8 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     return i
 
 
-#: Steps per chunk of :func:`split_rollout_record` (1 s at the default 1 ms step): long
+#: Steps per chunk of the chunked loop (:func:`rollout_record` with ``chunk_steps``,
+#: :func:`split_rollout_record`; 1 s at the default 1 ms step): long
 #: enough that a rollout call's set-up is negligible, short enough that the drive
 #: follows the mechanics closely.
 CHUNK_STEPS = 1000
@@ -407,8 +406,7 @@ def split_rollout_record(
     R = len(models)
     if not (len(axes) == len(ctrls) == R) or np.shape(q0)[0] != R:
         raise ParameterError(f"models, axes, ctrls, q0: need one per robot ({R})")
-    if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1:
-        raise ParameterError(f"chunk_steps = {chunk_steps!r}: must be an integer >= 1")
+    _check_chunk_steps(chunk_steps)
     sizes = {(m.nq, m.nv, m.nu, m.na, m.nsensor) for m in models}
     if len(sizes) != 1:
         raise ModelError(
@@ -437,6 +435,7 @@ def split_rollout_record(
     # one MjData per thread (rollout runs as many threads as it gets datas); a fresh pool
     # per call measured faster here than rollout's persistent pool (docs/forward.md)
     thread_data = [mujoco.MjData(m0) for _ in range(max(1, min(int(nthread), R)))]
+    halfG = np.stack([r.halfG for r in runs])  # (R, n)
     for k0, k1 in itertools.pairwise(cuts):
         if k0 > 0:
             for r in runs:
@@ -459,7 +458,6 @@ def split_rollout_record(
         if on_chunk is not None:
             V = np.stack([r.V[k0 : k1 + 1] for r in runs], axis=1)  # (K + 1, R, n)
             tau = np.stack([r.TAU[k0:k1] for r in runs], axis=1)
-            halfG = np.stack([r.halfG for r in runs])  # (R, n)
             on_chunk(k0, k1, tau, (V[:-1] + V[1:]) * halfG)
     records = []
     for i, (r, d) in enumerate(zip(runs, datas, strict=True)):
@@ -470,6 +468,11 @@ def split_rollout_record(
     fields = ("q", "qd", "qdd", "tau_m", "omega_m")
     joined = {f: np.concatenate([getattr(x, f) for x in records], axis=1) for f in fields}
     return ForwardRecord(t, **joined, P_ac=None)
+
+
+def _check_chunk_steps(chunk_steps) -> None:
+    if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1:
+        raise ParameterError(f"chunk_steps = {chunk_steps!r}: must be an integer >= 1")
 
 
 def _check_warnings(datas: Sequence[mujoco.MjData], h: float) -> None:

@@ -37,7 +37,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from energy_sim.axis.closed_form import motor_peaks_of, move_energies
-from energy_sim.axis.profiles import PtpProfile
+from energy_sim.axis.profiles import PtpProfile, cruise_speed
 from energy_sim.envs import AXIS_MAX_EPISODE_STEPS, CELL_MAX_EPISODE_STEPS
 from energy_sim.envs.cartesian_axis import CartesianAxisEnv
 from energy_sim.envs.spaces import ActionMap, exact_parts
@@ -169,6 +169,17 @@ def _sync(env_cls, num_envs: int, max_episode_steps: int | None, kwargs) -> Sync
     return SyncVectorEnv([single] * num_envs, autoreset_mode=AutoresetMode.NEXT_STEP)
 
 
+def _masked(values: dict[str, np.ndarray], stepping: np.ndarray) -> dict[str, Any]:
+    """``values`` (each (N, ...)) as Gymnasium's vector info holds a key the stepping envs
+    have: the others' rows zero (their dtype kept), and the mask ``_key`` per key."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        rows = stepping.reshape(-1, *(1,) * (value.ndim - 1))
+        out[key] = np.where(rows, value, 0).astype(value.dtype, copy=False)
+        out[f"_{key}"] = stepping.copy()
+    return out
+
+
 def _check_count(name: str, value, least: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
         raise ParameterError(f"{name} = {value!r}: must be an integer >= {least}")
@@ -295,8 +306,8 @@ class WeldingCellVectorEnv(_Episodes):
         violation = c.late.any(axis=1)
         terminated, truncated = self._episodes(resetting, reward, violation)
         self._last_kJ = np.where(stepping[:, None], energy, 0.0)  # reset: 0
-        self._elapsed[resetting] = 0
-        info = self._step_info(stepping, x, clipped, parts, penalty, energy, values, c)
+        self._begin(resetting)
+        info = self._step_info(stepping, x, clipped, parts, penalty, energy, values, c, violation)
         return self._observe(), reward, terminated, truncated, info
 
     # --- internals --------------------------------------------------------------------
@@ -316,14 +327,22 @@ class WeldingCellVectorEnv(_Episodes):
             info[f"_{key}"] = mask.copy()
         return info
 
-    def _step_info(self, stepping, x, clipped, parts, penalty, energy, values, c) -> dict:
+    def _step_info(
+        self, stepping, x, clipped, parts, penalty, energy, values, c, violation
+    ) -> dict:
         """The step's ``info`` as Gymnasium's vector envs build it: every key of a single
         env's step info, an array over the envs, masked to the stepping ones (the
         resetting envs hold zeros there, and the reset's keys)."""
         if not stepping.any():  # every env resets: the reset's keys only
             return self._reset_info(np.ones(self.num_envs, dtype=bool))
-        n = self.n_robots
-        s2 = stepping[:, None]
+        n, N = self.n_robots, self.num_envs
+        info = {  # a reset gives the same numbers: every env has them
+            "t_gc_s": np.full(N, self._reset_values[0]),
+            "t_t_s": np.full(N, self._reset_values[1]),
+            "nominal_cycle_time_s": np.full(N, self._tables.nominal_s),
+        }
+        for key in RESET_KEYS:
+            info[f"_{key}"] = np.ones(N, dtype=bool)
         rows = {
             "beta": x[:, :n],
             "T_b_s": self._T_b,
@@ -334,33 +353,17 @@ class WeldingCellVectorEnv(_Episodes):
             "late": c.late,
             "brake_cycles": c.brake_cycles,
             "cycle_time_s": c.cycle_time_s,
-            "nominal_cycle_time_s": np.full(self.num_envs, self._tables.nominal_s),
             "cycle_time_excess_s": c.excess_s,
-            "cycle_time_violation": c.late.any(axis=1),
-            "t_gc_s": np.full(self.num_envs, self._reset_values[0]),
-            "t_t_s": np.full(self.num_envs, self._reset_values[1]),
+            "cycle_time_violation": violation,
             "feasible": self._feasible_base & (x[:, :n] >= self._beta_floor),
         }
-        info: dict[str, Any] = {}
-        for key, value in rows.items():
-            if key in RESET_KEYS:  # a reset gives the same numbers: every env has them
-                info[key], info[f"_{key}"] = value.copy(), np.ones(self.num_envs, dtype=bool)
-            else:
-                info[key] = np.where(s2 if value.ndim == 2 else stepping, value, 0)
-                info[key] = info[key].astype(value.dtype, copy=False)
-                info[f"_{key}"] = stepping.copy()
-        part_info: dict[str, Any] = {}
-        for j, name in enumerate(ROBOT_PARTS):
-            part_info[name] = np.where(s2, parts[:, :, j], 0.0)
-            part_info[f"_{name}"] = stepping.copy()
-        part_info["late_penalty"] = np.where(stepping, penalty, 0.0)
-        part_info["_late_penalty"] = stepping.copy()
-        info["reward_parts_kJ"], info["_reward_parts_kJ"] = part_info, stepping.copy()
-        ledger: dict[str, Any] = {}
-        for j, name in enumerate(_LEDGER_FIELDS):
-            ledger[name] = np.where(s2, values[:, :, len(ROBOT_PARTS) + j], 0.0)
-            ledger[f"_{name}"] = stepping.copy()
-        info["ledger_J"], info["_ledger_J"] = ledger, stepping.copy()
+        info.update(_masked(rows, stepping))
+        parts_kJ = {name: parts[:, :, j] for j, name in enumerate(ROBOT_PARTS)}
+        info["reward_parts_kJ"] = _masked({**parts_kJ, "late_penalty": penalty}, stepping)
+        P = len(ROBOT_PARTS)
+        ledger = {name: values[:, :, P + j] for j, name in enumerate(_LEDGER_FIELDS)}
+        info["ledger_J"] = _masked(ledger, stepping)
+        info["_reward_parts_kJ"], info["_ledger_J"] = stepping.copy(), stepping.copy()
         return info
 
 
@@ -445,7 +448,7 @@ class CartesianAxisVectorEnv(_Episodes):
         parts = exact_parts(np.stack([-out_J, -back_J, -env.late_penalty_J_per_s * excess], 1))
         parts = parts + 0.0
         reward = parts.sum(axis=1)
-        v0 = 2.0 * L / (2.0 * T - t1 - t1)  # PtpProfile.v0
+        v0 = cruise_speed(L, T, t1, t1)
         w_out, tau_out = motor_peaks_of(kind, p, 1, v0, t1, t1)
         w_back, tau_back = motor_peaks_of(kind, p, -1, v0, t1, t1)
         rpm = np.maximum(w_out, w_back) * 60.0 / (2.0 * math.pi)
@@ -475,13 +478,11 @@ class CartesianAxisVectorEnv(_Episodes):
                 "within_motor_limits": (rpm <= p.max_motor_speed_rpm)
                 & (tau <= p.max_motor_torque_Nm),
             }
-            for key, value in rows.items():
-                info[key] = np.where(stepping, value, 0).astype(value.dtype, copy=False)
-                info[f"_{key}"] = stepping.copy()
-            info["reward_parts_J"] = {}
-            for j, name in enumerate(("out", "back", "late_penalty")):
-                info["reward_parts_J"][name] = np.where(stepping, parts[:, j], 0.0)
-                info["reward_parts_J"][f"_{name}"] = stepping.copy()
+            info.update(_masked(rows, stepping))
+            names = ("out", "back", "late_penalty")
+            info["reward_parts_J"] = _masked(
+                {name: parts[:, j] for j, name in enumerate(names)}, stepping
+            )
             info["_reward_parts_J"] = stepping.copy()
         return self._observe(), reward, terminated, truncated, info
 

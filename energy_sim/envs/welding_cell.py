@@ -52,6 +52,13 @@ BRAKE_DELAY_RANGE_S = (T_MIN_S, 30.0)
 BETA_MIN_RTOL = 1e-9
 _LEDGER_FIELDS = tuple(f.name for f in dataclasses.fields(EnergyLedger))
 _ledger_values = attrgetter(*_LEDGER_FIELDS)
+
+
+def _ledger_rows(ledgers) -> np.ndarray:
+    """(fields, n) [J]: the robots' :class:`EnergyLedger` values, one row per field."""
+    return np.array([_ledger_values(lg) for lg in ledgers]).T.copy()
+
+
 DYNAMICS = ("inverse", "forward")
 #: What the action sets: the move home's β per robot (Meike), or every free move's.
 ACTIONS = ("beta_home", "per_move")
@@ -629,11 +636,12 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             # (n, 4) J: the phases of every robot
             flat = np.array([p for r in runs for p in r.parts]).reshape(n, len(ROBOT_PARTS))
             ledgers, extra = [r.ledger for r in runs], {}
-        extra["feasible"] = self._reference_ok & self._supply_ok & (beta >= self._scale_lo - 1e-12)
+        extra["feasible"] = self._feasible(beta)
         if forward:  # and the servos never at the peak torque longer than allowed
             extra["feasible"] &= fc.saturation_s.max(axis=1) <= FORWARD_SATURATION_TOL_S
-        ledger = np.array([_ledger_values(lg) for lg in ledgers]).T.copy()  # (fields, n)
-        return self._finish(CycleTiming.of(cycle), flat, ledger, beta, T_b, clipped, extra)
+        return self._finish(
+            CycleTiming.of(cycle), flat, _ledger_rows(ledgers), beta, T_b, clipped, extra
+        )
 
     def _step_table(self, beta: np.ndarray, T_b: np.ndarray, clipped: bool):
         """step() of ``evaluation="table"``: the cycle from the robots' period tables."""
@@ -649,10 +657,13 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         values = c.values[0]
         flat, ledger = values[:, : len(ROBOT_PARTS)], values[:, len(ROBOT_PARTS) :].T.copy()
-        extra = {
-            "feasible": self._reference_ok & self._supply_ok & (beta >= self._scale_lo - 1e-12)
-        }
+        extra = {"feasible": self._feasible(beta)}
         return self._finish(timing, flat, ledger, beta, T_b, clipped, extra)
+
+    def _feasible(self, beta: np.ndarray) -> np.ndarray:
+        """(n,) each robot's period within the motor and supply limits at its move home's
+        β: the reference, the supply of this timing, β down to the move's floor."""
+        return self._reference_ok & self._supply_ok & (beta >= self._scale_lo - 1e-12)
 
     def _step_plans(self, x: np.ndarray, clipped: bool):
         """step() of ``action="per_move"``: every robot's period at its plan."""
@@ -675,7 +686,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                 ]
             ),
         }
-        ledger = np.array([_ledger_values(r.ledger) for r in runs]).T.copy()  # (fields, n)
+        ledger = _ledger_rows(r.ledger for r in runs)
         return self._finish(CycleTiming.of(cycle), flat, ledger, beta, T_b, clipped, extra)
 
     def _finish(self, cycle: CycleTiming, flat, ledger, beta, T_b, clipped, extra):

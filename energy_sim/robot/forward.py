@@ -283,7 +283,6 @@ def run_program_forward(
         trace = bank.traces()[0]
     elif settings.loop == "chunked":
         bank = RecordingBank([drive], h, N, avg=[avg])
-        on = brakes.gamma_br.astype(bool)[:, None]
         rec = rollout_record(
             sm.model,
             sm.axes,
@@ -291,7 +290,7 @@ def run_program_forward(
             q0[None],
             events=events,
             chunk_steps=CHUNK_STEPS,
-            on_chunk=lambda k0, k1, tau, omega: bank.on_steps(k0 * h, tau, omega, on[k0:k1]),
+            on_chunk=bank.chunk_hook(brakes.gamma_br[:, None]),
         )
         trace = bank.traces()[0]
     else:
