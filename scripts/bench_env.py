@@ -52,14 +52,18 @@ def batch_memory(env_id: str, **kwargs) -> tuple[float, float]:
     N = 1024 of its state after a reset plus one step's peak, per env; and its tables."""
     import tracemalloc
 
-    def footprint(n: int) -> int:
+    def make(n: int):
+        return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+
+    make(1).close()  # the process's shared tables built before either footprint
+
+    def footprint(n: int) -> tuple[int, int]:
         tracemalloc.start()
-        env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+        env = make(n)
         env.reset(seed=0)
-        before = tracemalloc.get_traced_memory()[0]
         tracemalloc.reset_peak()
         env.step(env.action_space.sample())
-        peak = tracemalloc.get_traced_memory()[1]
+        peak = tracemalloc.get_traced_memory()[1]  # the state and the step's arrays
         tracemalloc.stop()
         state = env.unwrapped
         tables = getattr(state, "_tables", None)
@@ -69,7 +73,7 @@ def batch_memory(env_id: str, **kwargs) -> tuple[float, float]:
                 a.nbytes for t in tables.tables for a in (t.beta, t.values, t._u, t._du, t._dy)
             )
         env.close()
-        return before + (peak - before), shared
+        return peak, shared
 
     small, shared = footprint(64)
     large, _ = footprint(BATCH_N)

@@ -43,7 +43,12 @@ import numpy as np
 from energy_sim.cell.forward import CellForward
 from energy_sim.cell.timing import STRATEGIES
 from energy_sim.drive.recorder import RecordingBank
-from energy_sim.dynamics.forward import CHUNK_STEPS, ForwardLoop, rollout_record
+from energy_sim.dynamics.forward import (
+    CHUNK_STEPS,
+    ForwardLoop,
+    rollout_record,
+    split_rollout_record,
+)
 from energy_sim.dynamics.servo import servo_ctrl
 from energy_sim.scenario import build_cell, load_scenario
 
@@ -67,32 +72,6 @@ def inputs(forward: CellForward, betas, T_b):
         gamma[:, k] = forward.t[:-1] < period.t_close_s - 1e-12
         q0.append(ref.motion.q[0])
     return ctrl, np.array(q0), gamma
-
-
-def split_rollout(models, ctrl, q0, actuators, threads: int):
-    """The N steps of every robot's model in one ``mujoco.rollout`` call: q (N, R, n) and
-    the actuator forces τ (N, R, n) after each step."""
-    import mujoco
-    from mujoco import rollout
-
-    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    states = []
-    for k, m in enumerate(models):
-        d = mujoco.MjData(m.model)
-        d.qpos[m.axes.qpos[0]] = q0[k]
-        s = np.empty(mujoco.mj_stateSize(m.model, full))
-        mujoco.mj_getState(m.model, d, s, full)
-        states.append(s)
-    N = ctrl.shape[0] - 1
-    controls = np.stack([ctrl[:N, actuators[k]] for k in range(len(models))])
-    datas = [mujoco.MjData(models[0].model) for _ in range(threads)]
-    state, sensors = rollout.rollout(
-        [m.model for m in models], datas, np.array(states), controls, chunk_size=1
-    )
-    off_q = mujoco.mj_stateSize(models[0].model, mujoco.mjtState.mjSTATE_TIME)
-    q = np.stack([state[k][:, off_q + m.axes.qpos[0]] for k, m in enumerate(models)], axis=1)
-    tau = np.stack([sensors[k][:, m.axes.sensor[0]] for k, m in enumerate(models)], axis=1)
-    return q, tau
 
 
 def interleaved(fns, repeats: int) -> list[tuple[float, float, object]]:
@@ -196,8 +175,10 @@ def main(argv: list[str] | None = None) -> int:
         forward._chunked(ctrl, q0, [{}] * R, bank.chunk_hook(gamma), threads=args.threads)
         return bank.traces()
 
-    def split():
-        return split_rollout(models, ctrl, q0, sm.axes.actuator, args.threads)
+    split_args = ([m.model for m in models], [m.axes for m in models], forward.split_ctrls(ctrl))
+
+    def split():  # the mechanics alone: one rollout call for the whole period
+        return split_rollout_record(*split_args, q0, nthread=args.threads, chunk_steps=N)
 
     coupled()  # warm-up: compiled drive kernels, caches
     chunked()
@@ -232,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
         "other processes)"
     )
     composed = rollout_record(sm.model, sm.axes, ctrl, q0)
-    q_split, tau_split = t_split[2]
+    q_split, tau_split = t_split[2].q[1:], t_split[2].tau_m[:N]
     print(
         f"split (mechanics only) vs composed model: max |dq| "
         f"{np.abs(q_split - composed.q[1:]).max():.1e} rad, max |dtau| "

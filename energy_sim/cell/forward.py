@@ -315,19 +315,23 @@ class CellForward:
             self._split = tuple(out)
         return self._split
 
+    def split_ctrls(self, ctrl: np.ndarray) -> list[np.ndarray]:
+        """The composed model's controls (N + 1, nu) as each robot's own model takes them."""
+        out = []
+        for k, m in enumerate(self.split_models()):
+            c = np.zeros((ctrl.shape[0], m.model.nu))
+            c[:, m.axes.actuator[0]] = ctrl[:, self.servo.axes.actuator[k]]
+            out.append(c)
+        return out
+
     def _chunked(self, ctrl, q0, robot_events, on_chunk, threads=None):
         """The ``"chunked"`` loop on the robots' own models: one rollout call per chunk,
         then ``on_chunk`` (the drive bank's :meth:`~RecordingBank.chunk_hook`)."""
-        models, sm = self.split_models(), self.servo
-        ctrls = []
-        for k, m in enumerate(models):
-            c = np.zeros((ctrl.shape[0], m.model.nu))
-            c[:, m.axes.actuator[0]] = ctrl[:, sm.axes.actuator[k]]
-            ctrls.append(c)
+        models = self.split_models()
         return split_rollout_record(
             [m.model for m in models],
             [m.axes for m in models],
-            ctrls,
+            self.split_ctrls(ctrl),
             q0,
             events=robot_events,
             nthread=min(SPLIT_THREADS if threads is None else threads, len(models)),
