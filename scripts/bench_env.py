@@ -4,7 +4,9 @@ Targets: WeldingCell-v0 >= 1000 steps/s (goal >= 2000), CartesianAxis-v0 >= 5000
 the batched WeldingCell-v0 (``make_vec(..., vectorization_mode="vector_entry_point",
 evaluation="table")``) >= 100 000 cycles/s at N = 1024 envs, printed as a ratio to
 the single env of the same run, with its memory per env (tracemalloc: the batch's
-state and one step's arrays, N = 1024 against N = 64) and the tables it shares.
+state and one step's arrays, N = 1024 against N = 64) and the tables it shares;
+with variability (``--draw-envs`` envs), the time per drawn timing and the rate
+over 600-cycle episodes.
 Each case steps a random policy (a seeded action sequence drawn beforehand) and
 reports the median rate of ``--repeats`` runs. Beside the cell env it times the
 four bare ``CellRobot.energy`` calls of one cycle, so that the env's own
@@ -14,6 +16,7 @@ The machine is shared: figures vary between runs; the script prints them and
 its verdicts and asserts nothing.
 
     python scripts/bench_env.py [--steps 1000] [--repeats 3] [--forward-steps 3]
+                                [--draw-envs 64]
 """
 
 from __future__ import annotations
@@ -32,19 +35,50 @@ BATCH_TARGET, BATCH_N = 100_000.0, 1024
 
 def batched_rate(env_id: str, n: int, steps: int, repeats: int, **kwargs) -> float:
     """Median cycles (env steps) per second of the batched env with ``n`` envs."""
+    return batched_runs(env_id, n, steps, repeats, **kwargs)[0]
+
+
+def batched_runs(
+    env_id: str, n: int, steps: int, repeats: int, new_draws: bool = False, **kwargs
+) -> tuple[float, float]:
+    """(median cycles/s, median seconds per env of a reset) of the batched env with ``n``
+    envs over ``repeats`` runs of ``steps`` random steps; ``new_draws``: each run
+    resets with another seed first (with variability, every env draws a new timing)."""
     env = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     env.step(env.action_space.sample())  # warm-up
-    out = []
-    for _ in range(repeats):
+    rates, resets = [], []
+    for i in range(repeats):
+        if new_draws:
+            t = time.perf_counter()
+            env.reset(seed=1 + i)
+            resets.append((time.perf_counter() - t) / n)
         actions = rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
         t = time.perf_counter()
         for a in actions:
             env.step(a)
-        out.append(steps * n / (time.perf_counter() - t))
+        rates.append(steps * n / (time.perf_counter() - t))
     env.close()
-    return float(np.median(out))
+    return float(np.median(rates)), float(np.median(resets)) if resets else 0.0
+
+
+def batched_draws(n: int, steps: int, repeats: int) -> dict[str, float]:
+    """The batched welding cell with typical variability (per episode), ``n`` envs: the
+    seconds per drawn timing (a reset of all n), the cycles/s between draws, and the
+    rate over the registration's 600-cycle episodes (one draw per env per episode)."""
+    r, d = batched_runs(
+        "energy_sim/WeldingCell-v0",
+        n,
+        steps,
+        repeats,
+        new_draws=True,
+        evaluation="table",
+        variability=True,
+        max_episode_steps=-1,  # no autoreset inside the timed steps
+    )
+    episode = 600  # energy_sim.envs.CELL_MAX_EPISODE_STEPS
+    return {"draw_s": d, "stepping": r, "episodes": 1.0 / (1.0 / r + d / episode)}
 
 
 def batch_memory(env_id: str, **kwargs) -> tuple[float, float]:
@@ -157,6 +191,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--forward-steps", type=int, default=3, help="steps of the forward env (0: skip it)"
     )
+    ap.add_argument(
+        "--draw-envs",
+        type=int,
+        default=64,
+        help="envs of the batched cell with variability (each reset draws them all)",
+    )
     args = ap.parse_args(argv)
     steps, rep = max(args.steps, 1), max(args.repeats, 1)
     cell = gym.make("energy_sim/WeldingCell-v0").unwrapped
@@ -194,6 +234,14 @@ def main(argv: list[str] | None = None) -> int:
             f"{name:58s} {r:10.0f}  {r / r_env:.0f}x the exact single env {met}"
             + (f" (target {BATCH_TARGET:.0f})" if met else "")
         )
+    n_draw = max(args.draw_envs, 1)
+    drawn = batched_draws(n_draw, few_steps, rep)
+    name = f"WeldingCell-v0 batched, N = {n_draw}, variability (cycles/s)"
+    print(
+        f"{name:58s} {drawn['episodes']:10.0f}  {drawn['episodes'] / r_env:.1f}x the exact "
+        f"single env over 600-cycle episodes: {1000 * drawn['draw_s']:.0f} ms per drawn "
+        f"timing, {drawn['stepping']:.0f} cycles/s between draws"
+    )
     per_env, shared = batch_memory("energy_sim/WeldingCell-v0", evaluation="table")
     print(
         f"{'  memory':58s} {per_env:10.0f}  bytes per env (state and one step's arrays); "

@@ -3,12 +3,24 @@ the period tables behind the welding cell's batch (their error, their exact timi
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from conftest import assert_close
 
-from energy_sim.cell.table import COLUMNS, N_PARTS, CellTables, PeriodTable, _jumps
+from energy_sim.cell.table import (
+    COLUMNS,
+    N_PARTS,
+    CellTables,
+    DrawnTable,
+    DrawnTables,
+    PeriodTable,
+    _jumps,
+    period_table,
+)
+from energy_sim.cell.variability import TYPICAL
 from energy_sim.envs import CARTESIAN_AXIS_ID, WELDING_CELL_ID
 from energy_sim.envs.vector import (
     CartesianAxisVectorEnv,
@@ -109,6 +121,54 @@ def test_batched_cell_equals_single_table_envs_bit_for_bit(kwargs):
     steps = 1000 if kwargs.get("allow_late") else 120
     ended = run_both(WELDING_CELL_ID, 4, steps, seed=5, evaluation="table", **kwargs)
     assert ended > 4  # autoresets happened
+
+
+@pytest.mark.parametrize(
+    ("n", "steps", "kwargs"),
+    [
+        # typical variability drawn per episode: 1000 steps, resets every 100
+        (3, 1000, {"variability": True, "max_episode_steps": 100}),
+        # a draw before every cycle, one factor per robot, late cycles paid and ending
+        # episodes at random steps (staggered resets)
+        (
+            2,
+            30,
+            {
+                "variability": {
+                    "standstill_scale": (0.8, 1.2),
+                    "per": "robot",
+                    "transfer_time_s": (4.0, 8.0),
+                    "resample": "cycle",
+                },
+                "allow_late": True,
+                "terminate_on_violation": True,
+                "max_episode_steps": 7,
+            },
+        ),
+    ],
+    ids=["per-episode", "per-cycle-late"],
+)
+def test_batched_cell_equals_single_table_envs_bit_for_bit_with_variability(n, steps, kwargs):
+    """Each env draws its cell timing from its own seeded generator (s + i), at its resets
+    and (resample="cycle") after each cycle: the draws, the corrected tables and every
+    output as N single envs' in a SyncVectorEnv."""
+    ended = run_both(WELDING_CELL_ID, n, steps, seed=9, evaluation="table", **kwargs)
+    assert ended >= n  # autoresets happened, each with a new draw
+
+
+def test_batched_envs_draw_different_timings():
+    env = make_vec(WELDING_CELL_ID, 3, evaluation="table", variability=True)
+    try:
+        obs, info = env.reset(seed=[1, 2, 1])
+        assert info["t_gc_s"][0] == info["t_gc_s"][2] != info["t_gc_s"][1]
+        assert np.array_equal(obs[0], obs[2]) and not np.array_equal(obs[0], obs[1])
+        # each env's own β_min (observation column 4) is its action's low end: on time
+        _, _, _, _, info = env.step(-np.ones(env.action_space.shape))
+        assert not info["late"].any()
+        assert_close(info["beta"], np.clip(obs[:, :, 4], 0.02, 1.0), rtol=1e-6, what="β_min")
+        assert info["beta"][0, 1] == info["beta"][2, 1] != info["beta"][1, 1]
+    finally:
+        env.close()
 
 
 def test_batched_axis_equals_single_envs_bit_for_bit_with_variability():
@@ -262,7 +322,6 @@ def test_a_path_length_outside_the_profile_limits_is_refused_as_by_the_single_en
         ({"dynamics": "forward"}, "with dynamics = 'forward'"),
         ({"action": "per_move"}, "with action = 'per_move'"),
         ({"brake_delay": "action"}, "with brake_delay = 'action'"),
-        ({"variability": True}, "with variability on"),
         ({"evaluation": "spline"}, "evaluation = 'spline': must be 'exact' or 'table'"),
     ],
 )
@@ -316,6 +375,75 @@ def test_a_table_is_the_exact_period_to_its_stated_error(cell, T_b, late):
         led = dict(zip(COLUMNS, values.T, strict=True))
         rest = sum(led[c] for c in COLUMNS[N_PARTS:] if c not in ("E_ac_J",))
         assert_close(led["E_ac_J"], rest, rtol=1e-9, what="interpolated ledger")
+
+
+@pytest.mark.parametrize("T_b", [1.0, 5.0])
+def test_a_drawn_table_is_the_exact_period_at_its_timing(cell, T_b):
+    """The scenario's table corrected to a drawn timing: energies within 5e-7 relative of
+    the exact period at that timing (measured ≤ 2.8e-7) and within 3× its estimate; the
+    timing bit for bit; at a correction knot every column exact; the ledger closing."""
+    rng = np.random.default_rng(12)
+    base = tuple(period_table(cell, k, T_b, 0.02, 1.0) for k in range(len(cell.robots)))
+    for _ in range(2):
+        drawn = TYPICAL.draw_cell(cell, rng)
+        tm = drawn.timing
+        lo = np.minimum(np.maximum(np.asarray(tm.beta_min, dtype=float), 0.02), 1.0)
+        tables = [DrawnTable(base[k], drawn, k, float(lo[k]), 1.0) for k in range(len(lo))]
+        batch = DrawnTables(base, 1)
+        batch.set(0, tables)
+        for k, robot in enumerate(drawn.robots):
+            t = tables[k]
+            beta = np.unique(
+                np.concatenate([rng.uniform(lo[k], 1.0, 40), t.beta, t.beta * (1 + 3e-7)])
+            )
+            beta = beta[(beta >= lo[k]) & (beta <= 1.0)]
+            worst = 0.0
+            for b in beta.tolist():
+                x = np.ones((1, len(lo)))
+                x[0, k] = b
+                c = batch.evaluate(x)
+                p = robot.energy(b, T_b, tm)
+                worst = max(worst, abs(c.values[0, k, :N_PARTS].sum() - p.E_J) / p.E_J)
+                assert (c.period_s[0, k], c.forbidden[0, k], c.brake_cycles[0, k]) == (
+                    p.period_s,
+                    p.forbidden,
+                    p.brake_cycles,
+                )
+                if b in t.beta:  # a knot: every column the exact period's
+                    exact = [*p.parts, *(getattr(p.ledger, f) for f in COLUMNS[N_PARTS:])]
+                    assert_close(c.values[0, k], exact, rtol=1e-12, atol=1e-9, what="knot")
+                led = dict(zip(COLUMNS, c.values[0, k], strict=True))
+                rest = sum(led[f] for f in COLUMNS[N_PARTS:] if f != "E_ac_J")
+                assert_close(led["E_ac_J"], rest, rtol=1e-9, what="ledger")
+            assert worst <= 5e-7 and worst <= 3.0 * t.error_rel, (k, worst, t.error_rel)
+
+
+def test_a_drawn_table_outside_its_base_is_refused(cell):
+    base = period_table(cell, 1, 5.0, 0.1, 1.0)
+    with pytest.raises(ParameterError, match=r"beta range \[0.05, 1.0\]: must lie in"):
+        DrawnTable(base, cell, 1, 0.05, 1.0)
+
+
+def test_table_env_with_variability_is_the_exact_env_to_the_table_error():
+    """The same seed draws the same timings in both evaluations (resample="cycle": a new
+    one every step); rewards agree to the drawn tables' error, the timing exactly."""
+    variability = {**dataclasses.asdict(TYPICAL), "resample": "cycle"}
+    exact = WeldingCellEnv(variability=variability, allow_late=True)
+    table = WeldingCellEnv(variability=variability, allow_late=True, evaluation="table")
+    o_exact, _ = exact.reset(seed=3)
+    o_table, _ = table.reset(seed=3)
+    assert_identical(o_table, o_exact, "reset obs")
+    assert isinstance(table._tables, DrawnTables) and 0 < table.table_error_rel < 3e-7
+    rng = np.random.default_rng(5)
+    for step in range(8):
+        a = rng.uniform(-1, 1, 4)
+        o_exact, r_exact, _, _, i_exact = exact.step(a)
+        o_table, r_table, _, _, i_table = table.step(a)
+        assert_close(r_table, r_exact, rtol=5e-7, what=f"reward {step}")
+        assert_identical(o_table[:, :-1], o_exact[:, :-1], f"timing obs {step}")
+        assert i_table.keys() == i_exact.keys()
+        for key in ("beta", "period_s", "late", "brake_cycles", "feasible", "t_t_s", "t_gc_s"):
+            assert_identical(i_table[key], i_exact[key], key)
 
 
 def test_jumps_are_found_and_kinks_are_not():

@@ -54,9 +54,11 @@ def test_random_policy_baseline(repo_root, capsys):
 
 def test_bench_env_prints_rates_and_verdicts(repo_root, capsys):
     tool = load_script(repo_root, "bench_env")
-    assert tool.main(["--steps", "10", "--repeats", "1", "--forward-steps", "1"]) == 0
+    argv = ["--steps", "10", "--repeats", "1", "--forward-steps", "1", "--draw-envs", "2"]
+    assert tool.main(argv) == 0
     out = capsys.readouterr().out
     assert 'dynamics="forward"' in out and "x real time" in out
+    assert "N = 2, variability" in out and "ms per drawn timing" in out
     for case in ("WeldingCell-v0, beta (T_b = 5 s)", "variability per cycle", "closed form"):
         assert case in out
     assert "target 1000" in out and "target 5000" in out and "env overhead" in out

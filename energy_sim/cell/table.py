@@ -37,6 +37,13 @@ to 6.3e-8 (T_b = 1 s, β from 0.02). The split of the energy by phase and by
 destination is coarser: the sample at a phase boundary moves between phases as
 β changes (a saw-tooth the total does not see), so a part errs by up to ~2e-5 of
 the robot's energy (~1 J of 65 kJ; docs/envs.md).
+
+**Drawn timings.** Production variability re-times the cell per episode or cycle
+(:mod:`~energy_sim.cell.variability`); a table per draw would cost ~1 s.
+:class:`DrawnTable` keeps the scenario's table and adds a correction — the exact
+period at the drawn timing minus the table, at a few knots and at both sides of
+every timing switch of either timing — interpolated the same way;
+:class:`DrawnTables` evaluates N environments, each at its own draw, at once.
 """
 
 from __future__ import annotations
@@ -72,6 +79,9 @@ _LEDGER_FIELDS = tuple(f.name for f in dataclasses.fields(EnergyLedger))
 #: The tabulated columns [J]: the period's phases (PeriodParts order), then its ledger.
 COLUMNS = ("program_J", "move_home_J", "hold_J", "brakes_closed_J", *_LEDGER_FIELDS)
 N_PARTS = 4
+#: Knots of a drawn timing's correction (:class:`DrawnTable`), geometric over its β range;
+#: the timing's switches add two each.
+CORRECTION_POINTS = 17
 #: Tables kept per process (one robot, timing, brake delay and range each; a table of
 #: 4097 knots is ~0.5 MB).
 TABLE_CACHE_SIZE = 64
@@ -117,18 +127,13 @@ class PeriodTable:
         tm = cell.timing
         self.robot, self.cell_timing = robot, tm
         self.T_b_s, self.lo, self.hi = float(T_b_s), float(lo), float(hi)
-        self._window = tm.t_gc_s + tm.t_t_s
-        self._t_t = tm.t_t_s
-        self._T_close = effective_brake_delay(T_b_s)
-        self._segments = self._program_segments()
         top = self._energy(self.hi)
-        # the waits' brake cycles (their delays are fixed: open), then home's by β
-        wait_home = top.period_s - top.t_prog_end_s
-        self._wait_cycles = top.brake_cycles - int(brake_closes(self._T_close, wait_home))
+        self.program = ProgramTiming.of(robot, tm, self.T_b_s, top)
         if lo == hi:  # one value of β: one knot
             self.beta = np.array([self.hi])
             self.values = np.array([_row(top)])
             self.error_rel, self.edges, self.unresolved_jumps = 0.0, np.empty(0), 0
+            self.switches: tuple[tuple[float, float], ...] = ()
         else:
             self._build(points, top)
         self._u = 1.0 / self.beta
@@ -140,17 +145,6 @@ class PeriodTable:
     def _energy(self, beta: float) -> PeriodEnergy:
         """The exact period at β (one compiled call)."""
         return self.robot.energy(beta, self.T_b_s, self.cell_timing)
-
-    def _program_segments(self) -> list[tuple[float, bool]]:
-        """(duration at β = 1 [s], scaled by β) of each program segment, kernel order."""
-        model = self.robot.timed(self.cell_timing)
-        ref = model.reference
-        # the moves the plan scales by β: the move home's (Meike's t_h)
-        scaled = self.robot.home_plan(0.5, self.T_b_s, self.cell_timing).scales != 1.0
-        return [
-            (float(ref.duration[s]), bool(ref.kind[s] == MOVE and scaled[ref.scale[s]]))
-            for s in range(ref.kind.shape[0])
-        ]
 
     def _build(self, points: int, top: PeriodEnergy) -> None:
         betas = np.geomspace(self.lo, self.hi, points)  # uniform in log β
@@ -189,6 +183,7 @@ class PeriodTable:
                 ys.append(np.array([_row(p) for _, p in new]))
             edges.append(a)
         switches = self._switches(betas)
+        self.switches = tuple((a, b) for _, a, b in switches)
         for _, a, b in switches:  # the timing's own switches, located exactly
             xs.append(np.array([a, b]))
             ys.append(np.array([_row(self._energy(a)), _row(self._energy(b))]))
@@ -203,28 +198,8 @@ class PeriodTable:
         self.error_rel = self._error_estimate(betas, E, cells)
 
     def _switches(self, betas: np.ndarray) -> list[tuple[int, float, float]]:
-        """The β where the timing switches between knots — the program ends after t_gc
-        (Meike (48): the wait at home becomes t_t) or the brakes at home close — each as a
-        pair a < b within :data:`JUMP_ATOL` on its two sides, by bisection on the timing
-        alone (exact and cheap: no energy is evaluated); with the cell j it lies in."""
-
-        def state(b):
-            tm = self.timing(np.atleast_1d(b))
-            return np.stack([tm.forbidden.astype(np.int64), tm.brake_cycles], axis=1)
-
-        s = state(betas)
-        out = []
-        for j in np.flatnonzero(np.any(s[1:] != s[:-1], axis=1)).tolist():
-            a, b = float(betas[j]), float(betas[j + 1])
-            sa = s[j]
-            while b - a > JUMP_ATOL:
-                x = 0.5 * (a + b)
-                if np.array_equal(state(x)[0], sa):
-                    a = x
-                else:
-                    b = x
-            out.append((j, a, b))
-        return out
+        """The β where the timing switches between knots (:func:`timing_switches`)."""
+        return timing_switches(lambda b: _state(self.timing(b)), betas)
 
     @staticmethod
     def _error_estimate(betas, E, cells) -> float:
@@ -258,10 +233,63 @@ class PeriodTable:
         return self.values[i] + t[:, None] * self._dy[i]
 
     def program_s(self, beta: np.ndarray) -> np.ndarray:
+        """The program's duration [s] at each β (:meth:`ProgramTiming.program_s`)."""
+        return self.program.program_s(beta)
+
+    def timing(self, beta: np.ndarray) -> Timing:
+        """Each β's period [s], forbidden-zone flag and brake cycles (Meike (46)-(50))."""
+        return self.program.timing(beta)
+
+
+class Timing(NamedTuple):
+    period_s: np.ndarray  #: (N,) the period [s]
+    forbidden: np.ndarray  #: (N,) bool: the program ends after t_gc (Meike (48))
+    brake_cycles: np.ndarray  #: (N,) int64
+
+
+class ProgramTiming(NamedTuple):
+    """A robot's period timing at one cell timing and brake delay, on arrays of β.
+
+    The program's segment durations at β = 1 (``duration_s`` (..., S): one row, or
+    one per environment when cells of different timings are stacked), which of
+    them the move home's β scales, the cycle window t_gc + t_t and t_t [s], the
+    effective brake delay at home and the brake cycles of the waits (their delays
+    are fixed). :meth:`timing` follows the period kernel's order of operations
+    (:func:`~energy_sim.period.kernel.program_duration`, ``wait_at_home``,
+    ``is_late``, ``brake_closes``), so its numbers are the kernel's bit for bit.
+    """
+
+    duration_s: np.ndarray  #: (..., S) each segment at β = 1 [s]
+    scaled: tuple[bool, ...]  #: (S,) the segment is a move the home β scales
+    window_s: np.ndarray | float  #: t_gc + t_t [s]
+    t_t_s: np.ndarray | float  #: the least wait at home [s]
+    T_close_s: float  #: the brakes at home close this long after the arrival [s]
+    wait_cycles: np.ndarray | int  #: brake cycles of the wait standstills
+
+    @classmethod
+    def of(cls, robot: CellRobot, tm, T_b_s: float, top: PeriodEnergy) -> ProgramTiming:
+        """Robot ``robot``'s timing in the cell timing ``tm``; ``top`` its exact period
+        at any β (gives the waits' brake cycles: the period's minus home's)."""
+        ref = robot.timed(tm).reference
+        # the moves the plan scales by β: the move home's (Meike's t_h)
+        by_beta = robot.home_plan(0.5, T_b_s, tm).scales != 1.0
+        scaled = tuple(
+            bool(ref.kind[s] == MOVE and by_beta[ref.scale[s]]) for s in range(ref.kind.shape[0])
+        )
+        T_close = effective_brake_delay(T_b_s)
+        wait_home = top.period_s - top.t_prog_end_s
+        wait_cycles = top.brake_cycles - int(brake_closes(T_close, wait_home))
+        window = tm.t_gc_s + tm.t_t_s
+        return cls(
+            np.array(ref.duration, dtype=float), scaled, window, tm.t_t_s, T_close, wait_cycles
+        )
+
+    def program_s(self, beta: np.ndarray) -> np.ndarray:
         """The program's duration [s] at each β: Σ D/β over the move home + the rest, in
         the order of :func:`~energy_sim.period.kernel.program_duration` (bit for bit)."""
         total = np.zeros(len(beta))
-        for D, scaled in self._segments:
+        for s, scaled in enumerate(self.scaled):
+            D = self.duration_s[..., s]
             total = total + (D / beta if scaled else D / 1.0)
         return total
 
@@ -269,16 +297,36 @@ class PeriodTable:
         """Each β's period [s], forbidden-zone flag and brake cycles (Meike (46)-(50)), by
         the period kernel's own rules on arrays."""
         program = self.program_s(beta)
-        wait = wait_at_home(program, self._window, self._t_t)
-        forbidden = is_late(program, self._window, self._t_t)
-        cycles = self._wait_cycles + brake_closes(self._T_close, wait).astype(np.int64)
+        wait = wait_at_home(program, self.window_s, self.t_t_s)
+        forbidden = is_late(program, self.window_s, self.t_t_s)
+        cycles = self.wait_cycles + brake_closes(self.T_close_s, wait).astype(np.int64)
         return Timing(program + wait, forbidden, cycles)
 
 
-class Timing(NamedTuple):
-    period_s: np.ndarray  #: (N,) the period [s]
-    forbidden: np.ndarray  #: (N,) bool: the program ends after t_gc (Meike (48))
-    brake_cycles: np.ndarray  #: (N,) int64
+def _state(tm: Timing) -> np.ndarray:
+    """(N, 2) what the timing switches on: the forbidden zone and the brake cycles."""
+    return np.stack([tm.forbidden.astype(np.int64), tm.brake_cycles], axis=1)
+
+
+def timing_switches(state, betas: np.ndarray) -> list[tuple[int, float, float]]:
+    """The β where ``state`` (β (N,) to (N, m) integers, cheap: no energy evaluated)
+    changes between the knots ``betas`` — the program ends after t_gc (Meike (48):
+    the wait at home becomes t_t) or the brakes at home close — each as a pair
+    a < b within :data:`JUMP_ATOL` on its two sides, by bisection; with the cell j
+    of ``betas`` it lies in."""
+    s = state(betas)
+    out = []
+    for j in np.flatnonzero(np.any(s[1:] != s[:-1], axis=1)).tolist():
+        a, b = float(betas[j]), float(betas[j + 1])
+        sa = s[j]
+        while b - a > JUMP_ATOL:
+            x = 0.5 * (a + b)
+            if np.array_equal(state(np.atleast_1d(x))[0], sa):
+                a = x
+            else:
+                b = x
+        out.append((j, a, b))
+    return out
 
 
 #: (the cell, its table) per key: the cell kept, so that a dead cell's id, come back,
@@ -320,25 +368,214 @@ class CellTables:
         """The cycles at ``beta`` (N, n): every robot's columns and timing, and the cycle's
         lateness as :class:`~energy_sim.cell.cycle.CellCycles` rules it (only a late
         robot's own longer period counts)."""
-        N, n = beta.shape
-        values = np.empty((N, n, len(COLUMNS)))
-        period = np.empty((N, n))
-        forbidden = np.empty((N, n), dtype=bool)
-        cycles = np.empty((N, n), dtype=np.int64)
-        for k, table in enumerate(self.tables):
-            b = np.ascontiguousarray(beta[:, k])
-            values[:, k] = table.lookup(b)
-            period[:, k], forbidden[:, k], cycles[:, k] = table.timing(b)
-        nominal = self.nominal_s
-        late = forbidden & (period > nominal + CYCLE_LATE_TOL_S)
-        any_late = late.any(axis=1)
-        excess = np.zeros(N)  # on time: exactly 0, never -0.0
-        cycle_time = np.full(N, nominal)
-        if any_late.any():
-            worst = np.where(late, period, -np.inf).max(axis=1)
-            excess = np.where(any_late, worst - nominal, 0.0)
-            cycle_time = np.where(any_late, period.max(axis=1), nominal)
-        return BatchCycles(values, period, forbidden, cycles, late, cycle_time, excess)
+
+        def robot(k: int, b: np.ndarray):
+            table = self.tables[k]
+            return table.lookup(b), table.timing(b)
+
+        return _cycles(beta, robot, self.nominal_s)
+
+
+def _cycles(beta: np.ndarray, robot, nominal) -> BatchCycles:
+    """The N cycles at ``beta`` (N, n) from ``robot(k, β (N,))`` → (columns (N, C),
+    :class:`Timing`) of each robot, late by :func:`batch_cycles`'s rule."""
+    N, n = beta.shape
+    values = np.empty((N, n, len(COLUMNS)))
+    period = np.empty((N, n))
+    forbidden = np.empty((N, n), dtype=bool)
+    cycles = np.empty((N, n), dtype=np.int64)
+    for k in range(n):
+        values[:, k], tm = robot(k, np.ascontiguousarray(beta[:, k]))
+        period[:, k], forbidden[:, k], cycles[:, k] = tm
+    return batch_cycles(values, period, forbidden, cycles, nominal)
+
+
+def batch_cycles(values, period, forbidden, cycles, nominal) -> BatchCycles:
+    """N cycles from their robots' columns and timing (each (N, n)), late as
+    :class:`~energy_sim.cell.cycle.CellCycles` rules it (only a late robot's own longer
+    period counts); ``nominal`` the cycle time t_gc + t_t [s], one or (N,)."""
+    N = period.shape[0]
+    nominal = np.asarray(nominal, dtype=float)
+    column = nominal[:, None] if nominal.ndim else nominal
+    late = forbidden & (period > column + CYCLE_LATE_TOL_S)
+    any_late = late.any(axis=1)
+    excess = np.zeros(N)  # on time: exactly 0, never -0.0
+    cycle_time = np.broadcast_to(np.asarray(nominal, dtype=float), (N,)).copy()
+    if any_late.any():
+        worst = np.where(late, period, -np.inf).max(axis=1)
+        excess = np.where(any_late, worst - nominal, 0.0)
+        cycle_time = np.where(any_late, period.max(axis=1), nominal)
+    return BatchCycles(values, period, forbidden, cycles, late, cycle_time, excess)
+
+
+class DrawnTable:
+    """Robot ``k``'s period at a drawn cell timing (production variability), from the
+    table of the scenario's timing and a correction.
+
+    A draw changes the standstills and t_t, never the moves
+    (:mod:`~energy_sim.cell.variability`): the period's columns move by a small,
+    smooth amount — the standstills' and the wait at home's energy, and the
+    inverters' average-current part of every sample (Meike (22), the fans of the
+    drawn timing's reference cycle) — except where the timing switches (the
+    forbidden zone's edge, the brakes at home closing), which the draw moves. So
+    the correction Δ(β) = exact period at the drawn timing − ``base`` table is
+    evaluated exactly at :data:`CORRECTION_POINTS` knots geometric over [lo, hi]
+    and at both sides of every switch of either timing (bisected to
+    :data:`JUMP_ATOL`), and interpolated linearly in 1/β between them. The
+    timing itself (period, late flag, brake cycles) is the drawn timing's exactly
+    (:class:`ProgramTiming`). On the bundled cell with typical variability
+    (``variability=True``, T_b = 1 s and 5 s) a period's energy errs by up to
+    2.8e-7 of itself against the exact evaluation at the drawn timing; the parts by
+    phase by up to ~1.1e-5 of the period's energy, as in the base table
+    (docs/envs.md). :attr:`error_rel` estimates the energy's error (twice the base
+    table's estimate plus the correction's own; an estimate, not a bound).
+    """
+
+    def __init__(
+        self,
+        base: PeriodTable,
+        cell: Cell,
+        k: int,
+        lo: float,
+        hi: float,
+        points: int = CORRECTION_POINTS,
+    ) -> None:
+        if not base.lo <= lo <= hi <= base.hi:
+            raise ParameterError(
+                f"beta range [{lo!r}, {hi!r}]: must lie in the base table's "
+                f"[{base.lo!r}, {base.hi!r}]"
+            )
+        robot: CellRobot = cell.robots[k]
+        tm = cell.timing
+        self.base, self.robot, self.cell_timing = base, robot, tm
+        self.lo, self.hi = float(lo), float(hi)
+        top = robot.energy(self.hi, base.T_b_s, tm)
+        self.program = ProgramTiming.of(robot, tm, base.T_b_s, top)
+        if lo == hi:
+            betas = np.array([self.hi])
+        else:
+            betas = np.geomspace(self.lo, self.hi, points)
+            betas[0], betas[-1] = self.lo, self.hi
+            # both sides of the drawn timing's switches, and of the base table's (its
+            # knots there: the correction jumps where either timing switches)
+            drawn = timing_switches(lambda b: _state(self.program.timing(b)), betas)
+            pairs = [(a, b) for _, a, b in drawn] + list(base.switches)
+            inside = [x for pair in pairs for x in pair if self.lo < x < self.hi]
+            betas = np.unique(np.concatenate([betas, inside]))
+        rows = [
+            _row(top) if b == self.hi else _row(robot.energy(b, base.T_b_s, tm))
+            for b in betas.tolist()
+        ]
+        self.beta = betas
+        self.delta = np.array(rows) - base.lookup(betas)  # (K, C) [J]
+        E = np.array(rows)[:, :N_PARTS].sum(axis=1)
+        # the correction carries the base table's error at its knots, and the base table
+        # errs between them: twice the base's, plus the correction's own
+        self.error_rel = 2.0 * base.error_rel + _correction_error(betas, self.delta, E)
+
+
+def _correction_error(betas, delta, E) -> float:
+    """The correction's interpolation error, estimated as :meth:`PeriodTable._error_estimate`
+    does (every other knot from its neighbours errs ~4× the full grid's), relative to E."""
+    if len(betas) < 3:
+        return 0.0
+    u = 1.0 / betas
+    d = delta[:, :N_PARTS].sum(axis=1)
+    w = (u[1:-1] - u[:-2]) / (u[2:] - u[:-2])
+    coarse = d[:-2] * (1.0 - w) + d[2:] * w
+    return float(np.max(np.abs(coarse - d[1:-1]) / np.abs(E[1:-1]))) / 4.0
+
+
+class DrawnTables:
+    """N cells, each at its own drawn timing (:class:`DrawnTable` per robot), evaluated
+    for a batch of cycles at once: env e's cycle from its own tables and timing.
+
+    ``base``: the robots' tables at the scenario's timing (over the action's whole
+    β range). :meth:`set` installs env e's draw; :meth:`evaluate` then gives the
+    numbers of :class:`CellTables` for each env's cell (one env: a single env's).
+    """
+
+    def __init__(self, base: tuple[PeriodTable, ...], num_envs: int) -> None:
+        self.base = base
+        self.num_envs = N = int(num_envs)
+        n = len(base)
+        self.drawn: list[list[DrawnTable | None]] = [[None] * n for _ in range(N)]
+        self._K = 0
+        self._alloc(CORRECTION_POINTS + 8)
+        self.nominal_s = np.full(N, np.nan)
+        self.window_s = np.full(N, np.nan)
+        self.t_t_s = np.full(N, np.nan)
+        self._duration: list[np.ndarray | None] = [None] * n
+        self._wait_cycles = np.zeros((N, n), dtype=np.int64)
+
+    def _alloc(self, K: int) -> None:
+        """Room for K knots per env and robot (grown, the knots kept)."""
+        N, n, C = self.num_envs, len(self.base), len(COLUMNS)
+        u = np.full((n, N, K), np.inf)
+        d = np.zeros((n, N, K, C))
+        count = np.zeros((n, N), dtype=np.int64)
+        if self._K:
+            u[:, :, : self._K], d[:, :, : self._K] = self._u, self._d
+            count[:] = self._count
+        self._u, self._d, self._count, self._K = u, d, count, K
+
+    def set(self, e: int, tables: list[DrawnTable]) -> None:
+        """Env ``e``'s cell: one :class:`DrawnTable` per robot (of one drawn cell)."""
+        K = max(len(t.beta) for t in tables)
+        if K > self._K:
+            self._alloc(K + 8)
+        for k, t in enumerate(tables):
+            m = len(t.beta)
+            self._u[k, e, :m] = 1.0 / t.beta[::-1]  # ascending in 1/β
+            self._u[k, e, m:] = np.inf
+            self._d[k, e, :m] = t.delta[::-1]
+            self._count[k, e] = m
+            p = t.program
+            if self._duration[k] is None:
+                self._duration[k] = np.zeros((self.num_envs, len(p.scaled)))
+            self._duration[k][e] = p.duration_s
+            self._wait_cycles[e, k] = p.wait_cycles
+            self.drawn[e][k] = t
+        tm = tables[0].cell_timing
+        self.window_s[e] = tm.t_gc_s + tm.t_t_s
+        self.t_t_s[e] = tm.t_t_s
+        self.nominal_s[e] = tm.t_gc_s + tm.t_t_s
+
+    @property
+    def error_rel(self) -> np.ndarray:
+        """(N,) each env's largest estimated relative error over its robots."""
+        return np.array([max(t.error_rel for t in row) for row in self.drawn])
+
+    def _correction(self, k: int, beta: np.ndarray) -> np.ndarray:
+        """(N, C) robot k's correction at each env's β: linear in 1/β between its knots."""
+        u, d, count = self._u[k], self._d[k], self._count[k]
+        rows = np.arange(self.num_envs)
+        x = 1.0 / beta
+        i = (u <= x[:, None]).sum(axis=1) - 1
+        i = np.minimum(np.maximum(i, 0), np.maximum(count - 2, 0))
+        j = np.minimum(i + 1, count - 1)
+        u0, u1 = u[rows, i], u[rows, j]
+        d0, d1 = d[rows, i], d[rows, j]
+        span = u1 - u0
+        t = np.divide(x - u0, span, out=np.zeros_like(x), where=span > 0.0)
+        return d0 + t[:, None] * (d1 - d0)
+
+    def evaluate(self, beta: np.ndarray) -> BatchCycles:
+        """The cycles at ``beta`` (N, n), env e's at its own drawn timing."""
+        return _cycles(beta, self._robot, self.nominal_s)
+
+    def _robot(self, k: int, b: np.ndarray) -> tuple[np.ndarray, Timing]:
+        """Robot k's columns (N, C) and timing at each env's β ``b`` (N,)."""
+        table = self.base[k]
+        program = ProgramTiming(
+            self._duration[k],
+            table.program.scaled,
+            self.window_s,
+            self.t_t_s,
+            table.program.T_close_s,
+            self._wait_cycles[:, k],
+        )
+        return table.lookup(b) + self._correction(k, b), program.timing(b)
 
 
 class BatchCycles(NamedTuple):
@@ -358,7 +595,10 @@ __all__ = (
     "TABLE_POINTS",
     "BatchCycles",
     "CellTables",
+    "DrawnTable",
+    "DrawnTables",
     "PeriodTable",
+    "ProgramTiming",
     "Timing",
     "period_table",
 )

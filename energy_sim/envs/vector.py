@@ -12,11 +12,15 @@ terminations, truncations and every ``info`` entry with its mask (the reward
 parts are multiples of 2⁻³⁶, so a batch's sums equal a single env's exactly,
 :mod:`energy_sim.envs.spaces`).
 
+With ``variability`` each environment draws its own cell timing (its own seeded
+generator) and is evaluated from the scenario's tables corrected to that timing
+(:class:`~energy_sim.cell.table.DrawnTables`), again bit for bit a single env's.
+
 With ``evaluation="exact"`` (the default, as for the single env) or options a
-period table cannot serve (``variability``, ``brake_delay="action"``,
-``action="per_move"``, ``dynamics="forward"``) the vector env is Gymnasium's
-``SyncVectorEnv`` over N single environments: the same semantics, one exact
-evaluation per environment and robot.
+period table cannot serve (``brake_delay="action"``, ``action="per_move"``,
+``dynamics="forward"``) the vector env is Gymnasium's ``SyncVectorEnv`` over N
+single environments: the same semantics, one exact evaluation per environment
+and robot.
 
 Autoreset is Gymnasium's default, ``AutoresetMode.NEXT_STEP``: the step after an
 episode ends resets that environment (reward 0, not terminated or truncated,
@@ -38,6 +42,7 @@ from gymnasium.vector.utils import batch_space
 
 from energy_sim.axis.closed_form import motor_peaks_of, move_energies
 from energy_sim.axis.profiles import PtpProfile, cruise_speed
+from energy_sim.cell.table import DrawnTables
 from energy_sim.envs import AXIS_MAX_EPISODE_STEPS, CELL_MAX_EPISODE_STEPS
 from energy_sim.envs.cartesian_axis import CartesianAxisEnv
 from energy_sim.envs.spaces import ActionMap, exact_parts
@@ -76,10 +81,11 @@ def episode_limit(value, default: int) -> int | None:
     return int(value)
 
 
-def _decode_batch(amap: ActionMap, actions, stepping: np.ndarray, N: int):
+def _decode_batch(amap: ActionMap, actions, stepping: np.ndarray, N: int, lo=None):
     """:meth:`~energy_sim.envs.spaces.ActionMap.decode` of a batch (N, A): the same
     operations element by element, ``clipped`` (N,) per env; the actions of the envs
-    that reset this step are unused and never rejected."""
+    that reset this step are unused and never rejected. ``lo``: the lower ends per env
+    (N, A) where they differ (the cells' own β_min), else the map's."""
     shape = (N, *amap.shape)
     try:
         a = np.asarray(actions, dtype=float)
@@ -98,9 +104,10 @@ def _decode_batch(amap: ActionMap, actions, stepping: np.ndarray, N: int):
             )
     if bad.any():  # NaN to the upper bound, the rest clipped (unused rows: harmless)
         a = np.where(np.isnan(a), 1.0, np.clip(a, -1.0, 1.0))
+    lo = amap.lo if lo is None else lo
     u = (a + 1.0) * 0.5
-    x = amap.lo * (1.0 - u) + amap.hi * u
-    return np.minimum(np.maximum(x, amap.lo), amap.hi), clipped
+    x = lo * (1.0 - u) + amap.hi * u
+    return np.minimum(np.maximum(x, lo), amap.hi), clipped
 
 
 def _seeds(seed, N: int) -> list[int | None]:
@@ -244,10 +251,19 @@ class WeldingCellVectorEnv(_Episodes):
     ``max_episode_steps`` (as ``gymnasium.make`` reads it: None the registration's
     600, -1 never truncated). Spaces: ``single_action_space``
     and ``single_observation_space`` are the single env's, ``action_space``
-    (N, A) and ``observation_space`` (N, n, 7) their batches. With no
-    variability the cells draw nothing at random: ``reset(seed=...)`` seeds
-    ``np_random`` (as Gymnasium's vector envs do) and changes no number.
+    (N, A) and ``observation_space`` (N, n, 7) their batches.
     ``reset(options={"reset_mask": mask})`` resets the masked environments only.
+
+    With ``variability`` each environment draws its cell timing from its own
+    generator, seeded as Gymnasium's vector envs seed their copies
+    (``reset(seed=s)``: environment i gets s + i), at its resets (and after each
+    cycle with ``resample="cycle"``); its cycles are evaluated from the scenario's
+    tables corrected to its timing (:class:`~energy_sim.cell.table.DrawnTables`),
+    the numbers of a single env's with the same seed bit for bit. A draw re-times
+    the cell (~50 ms on the bundled cell, most of it the drawn timing's reference
+    cycle, as for the exact env; ~10 ms of it the tables' corrections). Without
+    variability the cells draw nothing: ``reset(seed=...)`` seeds ``np_random`` and
+    changes no number.
     """
 
     def __init__(self, num_envs: int, *, max_episode_steps: int | None = None, **kwargs) -> None:
@@ -261,17 +277,26 @@ class WeldingCellVectorEnv(_Episodes):
         env.reset()
         self._batch(env, num_envs, max_episode_steps, CELL_MAX_EPISODE_STEPS)
         self.n_robots = n = env.n_robots
-        self._tables = env._tables
+        N = self.num_envs
+        self.variability = env.variability
         self._map = env._actions  # its lo holds each robot's β_min of the cell (on time)
-        self._T_b = np.full((self.num_envs, n), float(env.brake_delay))
-        self._feasible_base = env._reference_ok & env._supply_ok
+        self._T_b = np.full((N, n), float(env.brake_delay))
         self._beta_floor = env._scale_lo - 1e-12
         self._penalty_rate = env.late_penalty_kJ_per_s
-        self._timing_obs = env._timing_obs.copy()  # (n, 6): the cell's timing
         self._high = env._obs_high
+        # each env's cell timing: the template's, until an env draws its own
+        self._lo = np.tile(self._map.lo, (N, 1))
+        self._supply_ok = np.tile(env._supply_ok, (N, 1))
+        self._timing_obs = np.tile(env._timing_obs, (N, 1, 1))  # (N, n, 6)
         tm = env.cell.timing
-        self._reset_values = (tm.t_gc_s, tm.t_t_s, tm.t_gc_s + tm.t_t_s)
-        N = self.num_envs
+        self._t_gc = np.full(N, tm.t_gc_s)
+        self._t_t = np.full(N, tm.t_t_s)
+        self._nominal = np.full(N, tm.t_gc_s + tm.t_t_s)
+        self._gens: list[np.random.Generator | None] = [None] * N
+        if self.variability.enabled:
+            self._tables = DrawnTables(env.base_tables(), N)
+        else:
+            self._tables = env._tables
         self._last_kJ = np.zeros((N, n))
 
     # --- Gymnasium API ----------------------------------------------------------------
@@ -280,8 +305,13 @@ class WeldingCellVectorEnv(_Episodes):
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         N = self.num_envs
-        super().reset(seed=_seeds(seed, N)[0])
+        seeds = _seeds(seed, N)
+        super().reset(seed=seeds[0])
         mask = _reset_mask(options, N, "WeldingCell-v0")
+        for i in np.flatnonzero(mask).tolist():
+            if seeds[i] is not None or self._gens[i] is None:
+                self._gens[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        self._draw(mask)
         self._last_kJ[mask] = 0.0
         self._begin(mask)
         info = self._reset_info(mask)
@@ -292,7 +322,7 @@ class WeldingCellVectorEnv(_Episodes):
         N, n = self.num_envs, self.n_robots
         resetting = self._autoreset.copy()  # NEXT_STEP: these reset now, their actions unused
         stepping = ~resetting
-        x, clipped = _decode_batch(self._map, actions, stepping, N)
+        x, clipped = _decode_batch(self._map, actions, stepping, N, self._lo)
         beta = x[:, :n]
         c = self._tables.evaluate(beta)
         values = c.values
@@ -306,44 +336,64 @@ class WeldingCellVectorEnv(_Episodes):
         violation = c.late.any(axis=1)
         terminated, truncated = self._episodes(resetting, reward, violation)
         self._last_kJ = np.where(stepping[:, None], energy, 0.0)  # reset: 0
-        self._begin(resetting)
         info = self._step_info(stepping, x, clipped, parts, penalty, energy, values, c, violation)
+        # the next cycle's timing: the stepping envs' (resample="cycle"), the resetting ones'
+        if self.variability.resample == "cycle":
+            self._draw(stepping)
+        self._draw(resetting)
+        self._begin(resetting)
+        if resetting.any():
+            info.update(_overlay(info, self._reset_info(resetting)))
         return self._observe(), reward, terminated, truncated, info
 
     # --- internals --------------------------------------------------------------------
 
+    def _draw(self, mask: np.ndarray) -> None:
+        """The masked envs' next cell timings, each from its own generator (with
+        variability; else nothing to draw)."""
+        if not self.variability.enabled:
+            return
+        env, n = self.env, self.n_robots
+        for e in np.flatnonzero(mask).tolist():
+            gen = self._gens[e]
+            if gen is None:  # never seeded: Gymnasium's own unseeded generator
+                gen = self._gens[e] = gym.utils.seeding.np_random(None)[0]
+            cell = self.variability.draw_cell(env.base_cell, gen)
+            draw = env.draw_state(cell)
+            self._tables.set(e, draw.tables)
+            if not env.allow_late:
+                self._lo[e, :n] = draw.beta_lo
+            self._supply_ok[e] = draw.supply_ok
+            self._timing_obs[e] = draw.timing_obs
+            tm = cell.timing
+            self._t_gc[e], self._t_t[e] = tm.t_gc_s, tm.t_t_s
+            self._nominal[e] = tm.t_gc_s + tm.t_t_s
+
     def _observe(self) -> np.ndarray:
         N, n = self.num_envs, self.n_robots
-        obs = np.empty((N, n, self._timing_obs.shape[1] + 1))
+        obs = np.empty((N, n, self._timing_obs.shape[2] + 1))
         obs[:, :, :-1] = self._timing_obs
         obs[:, :, -1] = self._last_kJ
         obs = obs.astype(np.float32)
         return np.minimum(obs, self._high, out=obs)
 
     def _reset_info(self, mask: np.ndarray) -> dict[str, Any]:
-        info: dict[str, Any] = {}
-        for key, value in zip(RESET_KEYS, self._reset_values, strict=True):
-            info[key] = np.where(mask, value, 0.0)
-            info[f"_{key}"] = mask.copy()
-        return info
+        values = (self._t_gc, self._t_t, self._nominal)
+        return _masked(dict(zip(RESET_KEYS, values, strict=True)), mask)
 
     def _step_info(
         self, stepping, x, clipped, parts, penalty, energy, values, c, violation
     ) -> dict:
         """The step's ``info`` as Gymnasium's vector envs build it: every key of a single
         env's step info, an array over the envs, masked to the stepping ones (the
-        resetting envs hold zeros there, and the reset's keys)."""
+        resetting envs' reset keys are laid over it after their draw)."""
         if not stepping.any():  # every env resets: the reset's keys only
-            return self._reset_info(np.ones(self.num_envs, dtype=bool))
-        n, N = self.n_robots, self.num_envs
-        info = {  # a reset gives the same numbers: every env has them
-            "t_gc_s": np.full(N, self._reset_values[0]),
-            "t_t_s": np.full(N, self._reset_values[1]),
-            "nominal_cycle_time_s": np.full(N, self._tables.nominal_s),
-        }
-        for key in RESET_KEYS:
-            info[f"_{key}"] = np.ones(N, dtype=bool)
+            return {}
+        n = self.n_robots
         rows = {
+            "t_gc_s": self._t_gc,
+            "t_t_s": self._t_t,
+            "nominal_cycle_time_s": self._nominal,
             "beta": x[:, :n],
             "T_b_s": self._T_b,
             "action_clipped": clipped,
@@ -355,9 +405,9 @@ class WeldingCellVectorEnv(_Episodes):
             "cycle_time_s": c.cycle_time_s,
             "cycle_time_excess_s": c.excess_s,
             "cycle_time_violation": violation,
-            "feasible": self._feasible_base & (x[:, :n] >= self._beta_floor),
+            "feasible": self._supply_ok & self.env._reference_ok & (x[:, :n] >= self._beta_floor),
         }
-        info.update(_masked(rows, stepping))
+        info = _masked(rows, stepping)
         parts_kJ = {name: parts[:, :, j] for j, name in enumerate(ROBOT_PARTS)}
         info["reward_parts_kJ"] = _masked({**parts_kJ, "late_penalty": penalty}, stepping)
         P = len(ROBOT_PARTS)
@@ -365,6 +415,20 @@ class WeldingCellVectorEnv(_Episodes):
         info["ledger_J"] = _masked(ledger, stepping)
         info["_reward_parts_kJ"], info["_ledger_J"] = stepping.copy(), stepping.copy()
         return info
+
+
+def _overlay(info: dict[str, Any], reset: dict[str, Any]) -> dict[str, Any]:
+    """The reset keys of the resetting envs laid over a step's ``info`` (Gymnasium's
+    vector info: a key both have holds each env's own value, its mask the union)."""
+    out = {}
+    for key in RESET_KEYS:
+        mask = reset[f"_{key}"]
+        if key in info:
+            out[key] = np.where(mask, reset[key], info[key])
+            out[f"_{key}"] = info[f"_{key}"] | mask
+        else:
+            out[key], out[f"_{key}"] = reset[key], mask.copy()
+    return out
 
 
 # --- the Cartesian axis --------------------------------------------------------------

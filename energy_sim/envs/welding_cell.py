@@ -25,7 +25,7 @@ from energy_sim.cell.cycle import TIMING_COLUMNS, CellCycles, longest_period_s
 from energy_sim.cell.forward import ForwardCycles
 from energy_sim.cell.period import REFERENCE_BETA, REFERENCE_T_B_S, Cell
 from energy_sim.cell.study import CellSetup
-from energy_sim.cell.table import CellTables
+from energy_sim.cell.table import CellTables, DrawnTable, DrawnTables, period_table
 from energy_sim.cell.variability import ProductionVariability
 from energy_sim.checks import check_interval, check_number
 from energy_sim.drive.brakes import T_MIN_S
@@ -100,6 +100,15 @@ class MoveLayout(NamedTuple):
     wait_names: tuple[str, ...]  #: the wait standstills, then "home"
 
 
+class CellDraw(NamedTuple):
+    """What one cell timing sets in a :class:`WeldingCellEnv` (its ``draw_state``)."""
+
+    supply_ok: np.ndarray  #: (n,) each robot's O1 cycle within the rectifier rating
+    beta_lo: np.ndarray  #: (n,) the action's β lower ends (β_min on time, clipped)
+    timing_obs: np.ndarray  #: (n, 6) the timing columns of the observation
+    tables: list[DrawnTable] | None  #: evaluation="table" with variability: per robot
+
+
 def move_layouts(cell: Cell) -> tuple[MoveLayout, ...]:
     """Each robot's :class:`MoveLayout`, from its reference program's segments."""
     out = []
@@ -139,13 +148,12 @@ def _check_table(evaluation, dynamics, action, brake_delay, variability) -> str:
             (dynamics != "inverse", f"dynamics = {dynamics!r}", "dynamics='inverse'"),
             (action != "beta_home", f"action = {action!r}", "action='beta_home'"),
             (brake_delay == "action", "brake_delay = 'action'", "a fixed brake_delay in s"),
-            (variability.enabled, "variability on", "no variability (one timing)"),
         )
         for refused, what, needs in refusals:
             if refused:
                 raise ParameterError(
                     f"evaluation = 'table' with {what}: a period table holds one robot's "
-                    f"periods over β at one timing and brake delay; it needs {needs} "
+                    f"periods over its move home's β at one brake delay; it needs {needs} "
                     "(or use evaluation='exact')"
                 )
     return evaluation
@@ -359,7 +367,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         self.evaluation = _check_table(
             evaluation, self.dynamics, self.action, brake_delay, self.variability
         )
-        self._tables: CellTables | None = None  # evaluation="table": built on the first reset
+        # evaluation="table": built on the first reset (DrawnTables with variability)
+        self._tables: CellTables | DrawnTables | None = None
         self._setup = setup
         self._forward: ForwardCycles | None = None  # the current cell's, built on first use
         self.base_cell = setup.cell
@@ -462,7 +471,9 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         """With ``evaluation="table"``: the tables' estimated largest relative error of a
         period's energy (:class:`~energy_sim.cell.table.PeriodTable`), after the first
         reset; else None."""
-        return None if self._tables is None else self._tables.error_rel
+        if self._tables is None:
+            return None
+        return float(np.max(self._tables.error_rel))
 
     @property
     def action_names(self) -> tuple[str, ...]:
@@ -652,7 +663,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
             c.brake_cycles[0],
             late,
             float(c.cycle_time_s[0]),
-            self._tables.nominal_s,
+            self._nominal_s,
             float(c.excess_s[0]),
         )
         values = c.values[0]
@@ -734,13 +745,11 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         tm = cell.timing
         self._cell = cell
         self._cycles = CellCycles(cell)
-        # the power supply over each robot's O1 cycle of this timing (the rectifier rating)
-        self._supply_ok = np.array([r.supply_excess(tm) is None for r in cell.robots])
+        draw = self.draw_state(cell)
+        self._supply_ok = draw.supply_ok
         if not self.allow_late:
             if self.layouts is None:  # each robot's β on its on-time range [β_min, hi]
-                lo_b, hi_b = self.beta_range
-                lo = np.minimum(np.maximum(np.asarray(tm.beta_min, dtype=float), lo_b), hi_b)
-                self._actions.lo[: self.n_robots] = lo
+                self._actions.lo[: self.n_robots] = draw.beta_lo
             else:  # the free moves' durations and each robot's slack in this cell
                 self._move_s, self._slack_s = [], []
                 for r, L in zip(cell.robots, self.layouts, strict=True):
@@ -751,18 +760,45 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
                     )
                     self._move_s.append(D[list(L.free)])
                     self._slack_s.append(max(tm.t_gc_s - program, 0.0))
-        if self.evaluation == "table":  # one table per robot over its action range
+        if draw.tables is not None:  # a draw: the scenario's tables, corrected
+            if self._tables is None:
+                self._tables = DrawnTables(self.base_tables(), 1)
+            self._tables.set(0, draw.tables)
+        elif self.evaluation == "table":  # one table per robot over its action range
             T_b = float(self.brake_delay)
-            self._tables = CellTables(
-                cell, T_b, self._actions.lo[: self.n_robots], self.beta_range[1]
-            )
+            self._tables = CellTables(cell, T_b, draw.beta_lo, self.beta_range[1])
         if self._forward is None or cell is not self._forward.cell:
             f = self._setup
             self._forward = ForwardCycles(cell, f.forward, f.dt_s, f.placements)
         self._t_gc_s = tm.t_gc_s
         self._nominal_s = tm.t_gc_s + tm.t_t_s  # the cycle time t_gc + t_t [s]
-        self._timing_obs = self._cycles.timing_table()
+        self._timing_obs = draw.timing_obs
         self._obs = np.column_stack([self._timing_obs, np.zeros(self.n_robots)])  # (n, 7)
+
+    def draw_state(self, cell: Cell) -> CellDraw:
+        """What a cell timing sets in this env (no state changed): the supply check, the
+        action's β lower ends, the timing observation and, with ``evaluation="table"``
+        and variability, the cell's :class:`~energy_sim.cell.table.DrawnTable` per robot.
+        The batched env builds its environments' draws with it."""
+        tm = cell.timing
+        n = self.n_robots
+        # the power supply over each robot's O1 cycle of this timing (the rectifier rating)
+        supply_ok = np.array([r.supply_excess(tm) is None for r in cell.robots])
+        lo_b, hi_b = self.beta_range
+        beta_lo = np.full(n, lo_b)
+        if not self.allow_late and self.layouts is None:
+            beta_lo = np.minimum(np.maximum(np.asarray(tm.beta_min, dtype=float), lo_b), hi_b)
+        tables = None
+        if self.evaluation == "table" and self.variability.enabled:
+            base = self.base_tables()
+            tables = [DrawnTable(base[k], cell, k, float(beta_lo[k]), hi_b) for k in range(n)]
+        return CellDraw(supply_ok, beta_lo, CellCycles(cell).timing_table(), tables)
+
+    def base_tables(self):
+        """With ``evaluation="table"`` and variability: each robot's table at the
+        scenario's timing over the whole action range (built once per process)."""
+        T_b, (lo, hi) = float(self.brake_delay), self.beta_range
+        return tuple(period_table(self.base_cell, k, T_b, lo, hi) for k in range(self.n_robots))
 
     def _observe(self) -> np.ndarray:
         self._obs[:, -1] = self._last_kJ
