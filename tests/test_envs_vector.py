@@ -20,7 +20,7 @@ from energy_sim.cell.table import (
     _jumps,
     period_table,
 )
-from energy_sim.cell.variability import TYPICAL
+from energy_sim.cell.variability import TYPICAL, ProductionVariability
 from energy_sim.envs import CARTESIAN_AXIS_ID, WELDING_CELL_ID
 from energy_sim.envs.vector import (
     CartesianAxisVectorEnv,
@@ -377,15 +377,25 @@ def test_a_table_is_the_exact_period_to_its_stated_error(cell, T_b, late):
         assert_close(led["E_ac_J"], rest, rtol=1e-9, what="interpolated ledger")
 
 
-@pytest.mark.parametrize("T_b", [1.0, 5.0])
-def test_a_drawn_table_is_the_exact_period_at_its_timing(cell, T_b):
+WIDE = ProductionVariability(
+    standstill_scale=(0.5, 2.0), per="robot", transfer_time_s=(0.5, 3.0)
+)  # short waits at home: the DC bus often still charged at the period's start
+
+
+@pytest.mark.parametrize(
+    ("T_b", "variability"),
+    [(1.0, TYPICAL), (5.0, TYPICAL), (1.0, WIDE)],
+    ids=["typical-1s", "typical-5s", "wide-1s"],
+)
+def test_a_drawn_table_is_the_exact_period_at_its_timing(cell, T_b, variability):
     """The scenario's table corrected to a drawn timing: energies within 5e-7 relative of
-    the exact period at that timing (measured ≤ 2.8e-7) and within 3× its estimate; the
-    timing bit for bit; at a correction knot every column exact; the ledger closing."""
+    the exact period at that timing (measured ≤ 2.8e-7 typical, 3.8e-7 wide) and within
+    4× its estimate; the timing bit for bit; at a correction knot every column exact;
+    the ledger closing."""
     rng = np.random.default_rng(12)
     base = tuple(period_table(cell, k, T_b, 0.02, 1.0) for k in range(len(cell.robots)))
     for _ in range(2):
-        drawn = TYPICAL.draw_cell(cell, rng)
+        drawn = variability.draw_cell(cell, rng)
         tm = drawn.timing
         lo = np.minimum(np.maximum(np.asarray(tm.beta_min, dtype=float), 0.02), 1.0)
         tables = [DrawnTable(base[k], drawn, k, float(lo[k]), 1.0) for k in range(len(lo))]
@@ -415,7 +425,55 @@ def test_a_drawn_table_is_the_exact_period_at_its_timing(cell, T_b):
                 led = dict(zip(COLUMNS, c.values[0, k], strict=True))
                 rest = sum(led[f] for f in COLUMNS[N_PARTS:] if f != "E_ac_J")
                 assert_close(led["E_ac_J"], rest, rtol=1e-9, what="ledger")
-            assert worst <= 5e-7 and worst <= 3.0 * t.error_rel, (k, worst, t.error_rel)
+            assert worst <= 5e-7 and worst <= 4.0 * t.error_rel, (k, worst, t.error_rel)
+
+
+def test_a_drawn_bus_edge_is_a_pair_of_knots(cell):
+    """Short transfer times leave the DC bus charged at the period's start above some β:
+    the phases bend there (energy moves between the program and the hold); the drawn
+    table locates the edge to BUS_ATOL, a knot on each side, and the split of the
+    period stays within 2e-5 of its energy beside it."""
+    from energy_sim.cell.table import BUS_ATOL, _bus_idle
+
+    v = ProductionVariability(transfer_time_s=(0.5, 0.5))
+    drawn = v.draw_cell(cell, np.random.default_rng(0))
+    tm, k = drawn.timing, 3
+    base = period_table(cell, k, 5.0, 0.02, 1.0)
+    t = DrawnTable(base, drawn, k, float(tm.beta_min[k]), 1.0)
+    robot = drawn.robots[k]
+    idle = [_bus_idle(robot.energy(b, 5.0, tm)) for b in t.beta.tolist()]
+    edges = [j for j in range(len(idle) - 1) if idle[j] != idle[j + 1]]
+    assert len(edges) == 1, idle
+    a, b = t.beta[edges[0]], t.beta[edges[0] + 1]
+    assert b - a <= BUS_ATOL
+    batch = DrawnTables((base,), 1)
+    batch.set(0, [t])
+    for x in (a - 1e-3, b + 1e-3, b + 5e-3):
+        p = robot.energy(x, 5.0, tm)
+        row = batch.evaluate(np.array([[x]])).values[0, 0, :N_PARTS]
+        assert np.max(np.abs(row - np.array(p.parts))) <= 2e-5 * p.E_J
+
+
+def test_batched_draws_keep_only_their_corrections():
+    """An env's draw keeps its corrections and timing (~13 kB), not the drawn cell it was
+    built from (its robots' samples and caches: ~36 MB each, freed after the draw)."""
+    import gc
+    import tracemalloc
+
+    def retained(n: int) -> int:
+        gc.collect()
+        tracemalloc.start()
+        env = make_vec(WELDING_CELL_ID, n, evaluation="table", variability=True)
+        env.reset(seed=0)
+        gc.collect()
+        size = tracemalloc.get_traced_memory()[0]
+        tracemalloc.stop()
+        env.close()
+        return size
+
+    retained(1)  # the shared tables and compiled kernels built first
+    per_env = (retained(5) - retained(1)) / 4
+    assert per_env < 500e3, per_env
 
 
 def test_a_drawn_table_outside_its_base_is_refused(cell):

@@ -82,6 +82,9 @@ N_PARTS = 4
 #: Knots of a drawn timing's correction (:class:`DrawnTable`), geometric over its β range;
 #: the timing's switches add two each.
 CORRECTION_POINTS = 17
+#: A drawn timing's DC-bus edge (a kink, not a jump) is located to this [β]: the
+#: linear interpolation across it then errs by < 1e-8 of a period's energy.
+BUS_ATOL = 1e-7
 #: Tables kept per process (one robot, timing, brake delay and range each; a table of
 #: 4097 knots is ~0.5 MB).
 TABLE_CACHE_SIZE = 64
@@ -134,6 +137,7 @@ class PeriodTable:
             self.values = np.array([_row(top)])
             self.error_rel, self.edges, self.unresolved_jumps = 0.0, np.empty(0), 0
             self.switches: tuple[tuple[float, float], ...] = ()
+            self.bus_switches: tuple[tuple[float, float], ...] = ()
         else:
             self._build(points, top)
         self._u = 1.0 / self.beta
@@ -149,8 +153,11 @@ class PeriodTable:
     def _build(self, points: int, top: PeriodEnergy) -> None:
         betas = np.geomspace(self.lo, self.hi, points)  # uniform in log β
         betas[0], betas[-1] = self.lo, self.hi
-        rows = [_row(self._energy(b)) for b in betas[:-1].tolist()] + [_row(top)]
-        values = np.array(rows)
+        energies = [self._energy(b) for b in betas[:-1].tolist()] + [top]
+        values = np.array([_row(p) for p in energies])
+        self.bus_switches = tuple(
+            (a, b) for a, b, _, _ in _bus_switches(betas, energies, self._energy, JUMP_ATOL)
+        )
         E = values[:, :N_PARTS].sum(axis=1)
         # jumps of the energy, and of any column alone (energy moving between phases or
         # destinations at one β cancels in the sum): the column that jumps most decides
@@ -423,12 +430,22 @@ class DrawnTable:
     and at both sides of every switch of either timing (bisected to
     :data:`JUMP_ATOL`), and interpolated linearly in 1/β between them. The
     timing itself (period, late flag, brake cycles) is the drawn timing's exactly
-    (:class:`ProgramTiming`). On the bundled cell with typical variability
-    (``variability=True``, T_b = 1 s and 5 s) a period's energy errs by up to
-    2.8e-7 of itself against the exact evaluation at the drawn timing; the parts by
-    phase by up to ~1.1e-5 of the period's energy, as in the base table
-    (docs/envs.md). :attr:`error_rel` estimates the energy's error (twice the base
-    table's estimate plus the correction's own; an estimate, not a bound).
+    (:class:`ProgramTiming`). Where the periodic DC-bus state at the period start
+    turns from idle to charged (the wait at home too short to discharge it: the
+    phases bend, the energy the bus carries moving between the program and the
+    hold), both sides are located, in the base table (to :data:`JUMP_ATOL`) and in
+    the drawn timing (to :data:`BUS_ATOL`), and become knots too.
+
+    On the bundled cell against the exact evaluation at the drawn timing (T_b =
+    1 s and 5 s): a period's energy within 2.8e-7 of itself with typical
+    variability (``variability=True``), within 3.8e-7 with standstills ×0.5–2 or
+    t_t from 0 to 1 s; the parts by phase within ~1.1e-5 of the period's energy
+    with typical variability (as the base table), up to ~7e-5 with standstills
+    ×0.5–2 — the sample at the move home's end falls differently at each timing,
+    a saw-tooth of the split the total does not see (docs/envs.md).
+    :attr:`error_rel` estimates the energy's error (twice the base table's
+    estimate plus the correction's own; an estimate, not a bound: measured up
+    to 3.1× below the error).
     """
 
     def __init__(
@@ -447,31 +464,69 @@ class DrawnTable:
             )
         robot: CellRobot = cell.robots[k]
         tm = cell.timing
-        self.base, self.robot, self.cell_timing = base, robot, tm
         self.lo, self.hi = float(lo), float(hi)
-        top = robot.energy(self.hi, base.T_b_s, tm)
+
+        def energy(b: float) -> PeriodEnergy:
+            return robot.energy(b, base.T_b_s, tm)
+
+        top = energy(self.hi)
         self.program = ProgramTiming.of(robot, tm, base.T_b_s, top)
         if lo == hi:
-            betas = np.array([self.hi])
+            betas, energies = np.array([self.hi]), [top]
         else:
             betas = np.geomspace(self.lo, self.hi, points)
             betas[0], betas[-1] = self.lo, self.hi
-            # both sides of the drawn timing's switches, and of the base table's (its
-            # knots there: the correction jumps where either timing switches)
+            # both sides of the drawn timing's switches and of the base table's switches
+            # and bus edges: the correction jumps or bends where either timing does
             drawn = timing_switches(lambda b: _state(self.program.timing(b)), betas)
-            pairs = [(a, b) for _, a, b in drawn] + list(base.switches)
+            pairs = [(a, b) for _, a, b in drawn] + [*base.switches, *base.bus_switches]
             inside = [x for pair in pairs for x in pair if self.lo < x < self.hi]
             betas = np.unique(np.concatenate([betas, inside]))
-        rows = [
-            _row(top) if b == self.hi else _row(robot.energy(b, base.T_b_s, tm))
-            for b in betas.tolist()
-        ]
+            energies = [top if b == self.hi else energy(b) for b in betas.tolist()]
+            # and of the drawn timing's own bus edge (located among these knots)
+            extra = _bus_switches(betas, energies, energy, BUS_ATOL)
+            if extra:
+                xs = [*betas.tolist(), *(x for a, b, _, _ in extra for x in (a, b))]
+                ps = [*energies, *(p for _, _, pa, pb in extra for p in (pa, pb))]
+                order = np.argsort(xs, kind="stable")
+                betas = np.array(xs)[order]
+                energies = [ps[i] for i in order.tolist()]
+        rows = np.array([_row(p) for p in energies])
         self.beta = betas
-        self.delta = np.array(rows) - base.lookup(betas)  # (K, C) [J]
-        E = np.array(rows)[:, :N_PARTS].sum(axis=1)
+        self.delta = rows - base.lookup(betas)  # (K, C) [J]
+        E = rows[:, :N_PARTS].sum(axis=1)
         # the correction carries the base table's error at its knots, and the base table
         # errs between them: twice the base's, plus the correction's own
         self.error_rel = 2.0 * base.error_rel + _correction_error(betas, self.delta, E)
+
+
+def _bus_idle(p: PeriodEnergy) -> bool:
+    """The period starts from an idle DC bus (its wait at home discharged it)."""
+    return p.start.m_J == 0.0 and p.start.gamma_D == 0
+
+
+def _bus_switches(betas, energies, energy, atol: float):
+    """Where the periodic DC-bus start state switches between idle and charged (a
+    kink of the phases: the energy the bus carries into the next period moves
+    between the program and the hold at home), located among ``betas`` (with their
+    exact ``energies``) and bisected with ``energy`` to ``atol`` in β: each as
+    (a, b, energy at a, energy at b)."""
+    idle = [_bus_idle(p) for p in energies]
+    out = []
+    for j in range(len(idle) - 1):
+        if idle[j] == idle[j + 1]:
+            continue
+        a, b, pa, pb = float(betas[j]), float(betas[j + 1]), energies[j], energies[j + 1]
+        while b - a > atol:
+            x = 0.5 * (a + b)
+            p = energy(x)
+            if _bus_idle(p) == idle[j]:
+                a, pa = x, p
+            else:
+                b, pb = x, p
+        if pa is not energies[j] or pb is not energies[j + 1]:
+            out.append((a, b, pa, pb))
+    return out
 
 
 def _correction_error(betas, delta, E) -> float:
@@ -499,7 +554,7 @@ class DrawnTables:
         self.base = base
         self.num_envs = N = int(num_envs)
         n = len(base)
-        self.drawn: list[list[DrawnTable | None]] = [[None] * n for _ in range(N)]
+        self._error_rel = np.zeros((N, n))  # each env's tables' estimates
         self._K = 0
         self._alloc(CORRECTION_POINTS + 8)
         self.nominal_s = np.full(N, np.nan)
@@ -535,16 +590,16 @@ class DrawnTables:
                 self._duration[k] = np.zeros((self.num_envs, len(p.scaled)))
             self._duration[k][e] = p.duration_s
             self._wait_cycles[e, k] = p.wait_cycles
-            self.drawn[e][k] = t
-        tm = tables[0].cell_timing
-        self.window_s[e] = tm.t_gc_s + tm.t_t_s
-        self.t_t_s[e] = tm.t_t_s
-        self.nominal_s[e] = tm.t_gc_s + tm.t_t_s
+            self._error_rel[e, k] = t.error_rel
+        p = tables[0].program  # the cell's timing: every robot's the same
+        self.window_s[e] = p.window_s
+        self.t_t_s[e] = p.t_t_s
+        self.nominal_s[e] = p.window_s  # the cycle time t_gc + t_t [s]
 
     @property
     def error_rel(self) -> np.ndarray:
         """(N,) each env's largest estimated relative error over its robots."""
-        return np.array([max(t.error_rel for t in row) for row in self.drawn])
+        return self._error_rel.max(axis=1)
 
     def _correction(self, k: int, beta: np.ndarray) -> np.ndarray:
         """(N, C) robot k's correction at each env's β: linear in 1/β between its knots."""

@@ -279,7 +279,7 @@ class WeldingCellVectorEnv(_Episodes):
         self.n_robots = n = env.n_robots
         N = self.num_envs
         self.variability = env.variability
-        self._map = env._actions  # its lo holds each robot's β_min of the cell (on time)
+        self._map = env._actions  # its hi, names and invalid-action rule (lo: per env)
         self._T_b = np.full((N, n), float(env.brake_delay))
         self._beta_floor = env._scale_lo - 1e-12
         self._penalty_rate = env.late_penalty_kJ_per_s

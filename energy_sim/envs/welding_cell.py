@@ -139,7 +139,7 @@ def cell_setup(scenario: str | os.PathLike | Scenario | CellSetup | Cell | None)
     return setup_of(scenario, "welding_cell", DEFAULT_SCENARIO, build_cell, accepted)
 
 
-def _check_table(evaluation, dynamics, action, brake_delay, variability) -> str:
+def _check_table(evaluation, dynamics, action, brake_delay) -> str:
     """``evaluation``, checked against the options a period table can serve."""
     if not isinstance(evaluation, str) or evaluation not in EVALUATIONS:
         raise ParameterError(f"evaluation = {evaluation!r}: must be 'exact' or 'table'")
@@ -314,11 +314,12 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
       or ``"per_move"`` (every free move's time scale; Action Space).
     * ``evaluation``: ``"exact"`` (default: each period one compiled call) or
       ``"table"`` (each robot's periods looked up in a table over β,
-      :mod:`energy_sim.cell.table`: the energies within ~1e-7 of the exact ones,
-      their split by phase and destination within ~2e-5 of a robot's energy, the
-      timing exact; the batched env's evaluation, docs/envs.md). ``"table"``
-      needs the inverse dynamics, ``action="beta_home"``, a fixed ``brake_delay``
-      and no ``variability``.
+      :mod:`energy_sim.cell.table`: the energies within ~1e-7 of the exact ones
+      (~4e-7 with ``variability``, each drawn timing a correction of the
+      scenario's tables), their split by phase and destination within ~2e-5 of a
+      robot's energy (up to ~7e-5 with wide variability), the timing exact; the
+      batched env's evaluation, docs/envs.md). ``"table"`` needs the inverse
+      dynamics, ``action="beta_home"`` and a fixed ``brake_delay``.
     * ``render_mode``: None only (nothing to render).
 
     ## Version History
@@ -327,7 +328,8 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
       later; then the on-time default action range (each robot's β from its
       β_min; ``allow_late=True`` gives the earlier [0.02, 1] for every robot,
       with the cell's mean power as the default late penalty); then ``evaluation``
-      and the vector entry point (``gymnasium.make_vec``, docs/envs.md).
+      and the vector entry point (``gymnasium.make_vec``, docs/envs.md); then
+      ``evaluation="table"`` with ``variability``.
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012  (Gymnasium's class attribute)
@@ -364,9 +366,7 @@ class WeldingCellEnv(gym.Env[np.ndarray, np.ndarray]):
         self.variability = ProductionVariability.from_value(variability)
         setup = cell_setup(scenario)
         self.dynamics, self.action = _modes(dynamics, action, setup)
-        self.evaluation = _check_table(
-            evaluation, self.dynamics, self.action, brake_delay, self.variability
-        )
+        self.evaluation = _check_table(evaluation, self.dynamics, self.action, brake_delay)
         # evaluation="table": built on the first reset (DrawnTables with variability)
         self._tables: CellTables | DrawnTables | None = None
         self._setup = setup
