@@ -407,7 +407,7 @@ def batch_cycles(values, period, forbidden, cycles, nominal) -> BatchCycles:
     late = forbidden & (period > column + CYCLE_LATE_TOL_S)
     any_late = late.any(axis=1)
     excess = np.zeros(N)  # on time: exactly 0, never -0.0
-    cycle_time = np.broadcast_to(np.asarray(nominal, dtype=float), (N,)).copy()
+    cycle_time = np.broadcast_to(nominal, (N,)).copy()
     if any_late.any():
         worst = np.where(late, period, -np.inf).max(axis=1)
         excess = np.where(any_late, worst - nominal, 0.0)

@@ -167,6 +167,13 @@ class _Run:
         self.Q[0] = self.q0.ravel()
         self.V[0] = 0.0
 
+    def store(self, k0: int, k1: int, states, sensors, off_q: int, off_v: int) -> None:
+        """Steps k0..k1 − 1 of a ``mujoco.rollout`` piece (its ``states`` (K, state) and
+        ``sensors`` (K, nsensor) of this model) into the record."""
+        self.TAU[k0:k1] = sensors[:, self.s_idx]
+        self.Q[k0 + 1 : k1 + 1] = states[:, off_q + self.q_idx]
+        self.V[k0 + 1 : k1 + 1] = states[:, off_v + self.v_idx]
+
     def finish(self, data: mujoco.MjData, P_ac) -> ForwardRecord:
         """The end state's motor torque (ctrl row N), then the record.
 
@@ -341,9 +348,7 @@ def rollout_record(
         states, sensors = mujoco.rollout.rollout(
             model, data, state[None], r.ctrl[None, k0:k1], initial_warmstart=warm[None]
         )
-        r.TAU[k0:k1] = sensors[0][:, r.s_idx]
-        r.Q[k0 + 1 : k1 + 1] = states[0][:, off_q + r.q_idx]
-        r.V[k0 + 1 : k1 + 1] = states[0][:, off_v + r.v_idx]
+        r.store(k0, k1, states[0], sensors[0], off_q, off_v)
         state = states[0, -1].copy()
         warm = data.qacc_warmstart.copy()  # the solver's warm start after the piece
         if on_chunk is not None:
@@ -446,9 +451,7 @@ def split_rollout_record(
             list(models), thread_data, state, control, initial_warmstart=warm, chunk_size=1
         )
         for i, r in enumerate(runs):
-            r.TAU[k0:k1] = sensors[i][:, r.s_idx]
-            r.Q[k0 + 1 : k1 + 1] = states[i][:, off_q + r.q_idx]
-            r.V[k0 + 1 : k1 + 1] = states[i][:, off_v + r.v_idx]
+            r.store(k0, k1, states[i], sensors[i], off_q, off_v)
         v_end = states[:, -1, off_v : off_v + nv]
         v_before = (
             states[:, -2, off_v : off_v + nv] if k1 - k0 > 1 else state[:, off_v : off_v + nv]

@@ -213,6 +213,28 @@ class _Episodes(VectorEnv):
         self._elapsed = np.zeros(N, dtype=np.int64)
         self._autoreset = np.zeros(N, dtype=bool)
         self._started = np.zeros(N, dtype=bool)  # reset at least once
+        # each env's own generator, seeded as Gymnasium's vector envs seed their copies
+        self._gens: list[np.random.Generator | None] = [None] * N
+
+    def _reset_envs(self, seed, options, env_name: str) -> np.ndarray:
+        """What a reset does first: ``np_random`` seeded, the envs to reset (all, or
+        ``options["reset_mask"]``) and their generators (``seed`` s: env i gets s + i;
+        None keeps an env's generator). Returns the mask."""
+        N = self.num_envs
+        seeds = _seeds(seed, N)
+        super().reset(seed=seeds[0])
+        mask = _reset_mask(options, N, env_name)
+        for i in np.flatnonzero(mask).tolist():
+            if seeds[i] is not None or self._gens[i] is None:
+                self._gens[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        return mask
+
+    def _generator(self, e: int) -> np.random.Generator:
+        """Env e's generator (never seeded: Gymnasium's own unseeded one)."""
+        gen = self._gens[e]
+        if gen is None:
+            gen = self._gens[e] = gym.utils.seeding.np_random(None)[0]
+        return gen
 
     def _begin(self, mask: np.ndarray) -> None:
         """A reset of the masked envs: their episodes start."""
@@ -292,7 +314,6 @@ class WeldingCellVectorEnv(_Episodes):
         self._t_gc = np.full(N, tm.t_gc_s)
         self._t_t = np.full(N, tm.t_t_s)
         self._nominal = np.full(N, tm.t_gc_s + tm.t_t_s)
-        self._gens: list[np.random.Generator | None] = [None] * N
         if self.variability.enabled:
             self._tables = DrawnTables(env.base_tables(), N)
         else:
@@ -304,13 +325,7 @@ class WeldingCellVectorEnv(_Episodes):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        N = self.num_envs
-        seeds = _seeds(seed, N)
-        super().reset(seed=seeds[0])
-        mask = _reset_mask(options, N, "WeldingCell-v0")
-        for i in np.flatnonzero(mask).tolist():
-            if seeds[i] is not None or self._gens[i] is None:
-                self._gens[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        mask = self._reset_envs(seed, options, "WeldingCell-v0")
         self._draw(mask)
         self._last_kJ[mask] = 0.0
         self._begin(mask)
@@ -355,10 +370,7 @@ class WeldingCellVectorEnv(_Episodes):
             return
         env, n = self.env, self.n_robots
         for e in np.flatnonzero(mask).tolist():
-            gen = self._gens[e]
-            if gen is None:  # never seeded: Gymnasium's own unseeded generator
-                gen = self._gens[e] = gym.utils.seeding.np_random(None)[0]
-            cell = self.variability.draw_cell(env.base_cell, gen)
+            cell = self.variability.draw_cell(env.base_cell, self._generator(e))
             draw = env.draw_state(cell)
             self._tables.set(e, draw.tables)
             if not env.allow_late:
@@ -405,7 +417,7 @@ class WeldingCellVectorEnv(_Episodes):
             "cycle_time_s": c.cycle_time_s,
             "cycle_time_excess_s": c.excess_s,
             "cycle_time_violation": violation,
-            "feasible": self._supply_ok & self.env._reference_ok & (x[:, :n] >= self._beta_floor),
+            "feasible": self.env._reference_ok & self._supply_ok & (x[:, :n] >= self._beta_floor),
         }
         info = _masked(rows, stepping)
         parts_kJ = {name: parts[:, :, j] for j, name in enumerate(ROBOT_PARTS)}
@@ -469,20 +481,13 @@ class CartesianAxisVectorEnv(_Episodes):
         self._batch(env, num_envs, max_episode_steps, AXIS_MAX_EPISODE_STEPS)
         self._map = env._actions
         N = self.num_envs
-        self._gens: list[np.random.Generator | None] = [None] * N
         self._L = np.full(N, math.nan)
         self._last_J = np.zeros(N)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        N = self.num_envs
-        seeds = _seeds(seed, N)
-        super().reset(seed=seeds[0])
-        mask = _reset_mask(options, N, "CartesianAxis-v0")
-        for i in np.flatnonzero(mask).tolist():
-            if seeds[i] is not None or self._gens[i] is None:
-                self._gens[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        mask = self._reset_envs(seed, options, "CartesianAxis-v0")
         self._restart(mask)
         return self._observe(), {"L_m": np.where(mask, self._L, 0.0), "_L_m": mask.copy()}
 
@@ -563,10 +568,7 @@ class CartesianAxisVectorEnv(_Episodes):
             self._L[mask] = float(self.env.setup.L_m)
             return
         for i in np.flatnonzero(mask).tolist():
-            gen = self._gens[i]
-            if gen is None:  # never seeded: Gymnasium's own unseeded generator
-                gen = self._gens[i] = gym.utils.seeding.np_random(None)[0]
-            self._L[i] = float(gen.uniform(*rng))
+            self._L[i] = float(self._generator(i).uniform(*rng))
 
     def _observe(self) -> np.ndarray:
         N = self.num_envs

@@ -267,9 +267,9 @@ def run_program_forward(
     brakes = program_brakes(robot, p, ref.motion, h)
     events = payload_events(robot, p, ref.piece)
     drive, avg = robot.params.drive, inverse.trace.avg
-    trace = None
+    # the drive coupled every step (coupled, chunked) records into one bank
+    bank = RecordingBank([drive], h, N, avg=[avg]) if settings.loop != "recorded" else None
     if settings.loop == "coupled":
-        bank = RecordingBank([drive], h, N, avg=[avg])
         loop = ForwardLoop(
             sm.model,
             sm.axes,
@@ -280,9 +280,7 @@ def run_program_forward(
             events=events,
         )
         rec = loop.run()
-        trace = bank.traces()[0]
     elif settings.loop == "chunked":
-        bank = RecordingBank([drive], h, N, avg=[avg])
         rec = rollout_record(
             sm.model,
             sm.axes,
@@ -292,9 +290,9 @@ def run_program_forward(
             chunk_steps=CHUNK_STEPS,
             on_chunk=bank.chunk_hook(brakes.gamma_br[:, None]),
         )
-        trace = bank.traces()[0]
     else:
         rec = rollout_record(sm.model, sm.axes, ctrl, q0[None], events=events)
+    trace = None if bank is None else bank.traces()[0]
     motion = ref.motion._replace(q=rec.q[:, 0], qd=rec.qd[:, 0], qdd=rec.qdd[:, 0])
     loads = applied_loads(robot, p, ref.piece, motion, rec.tau_m[:, 0])
     stages = StageRecords(motion, loads, MotorLoads(rec.tau_m[:, 0], rec.omega_m[:, 0]), brakes)
